@@ -1,0 +1,123 @@
+# contactd top-level build. One fragment per layer (<layer>/module.mk) adds its
+# sources, binaries, unit-test runners, HIL tests, benchmarks and fuzzers to the
+# lists below; this file holds only the shared rules.
+#
+#   make            build everything
+#   make test       unit tests (Check, one runner per layer), then HIL tests on vcan
+#   make bench      benchmarks (figures printed and written to build/bench/)
+#   make install    PREFIX=/usr/local DESTDIR=
+#   make clean
+#
+# WERROR=1 (set by CI) turns warnings into errors.
+
+BUILD   ?= build
+PREFIX  ?= /usr/local
+DESTDIR ?=
+OBJ     := $(BUILD)/obj
+BIN     := $(BUILD)/bin
+LIB     := $(BUILD)/lib
+GEN     := $(BUILD)/gen
+
+CC      ?= cc
+CXX     ?= c++
+PKGS    := lcm eigen3 ccd check urdfdom yaml-0.1 libsystemd
+
+# pkg-config is asked once per package; a missing package stops the build
+# with its name instead of a wall of compiler errors.
+pkgcflags = $(shell pkg-config --cflags $(1) 2>/dev/null)
+pkglibs   = $(shell pkg-config --libs $(1) 2>/dev/null)
+ifneq ($(filter-out clean distclean deps,$(MAKECMDGOALS)),)
+missing := $(foreach p,$(PKGS),$(if $(shell pkg-config --exists $(p) && echo y),,$(p)))
+ifneq ($(missing),)
+$(error missing pkg-config packages: $(missing) -- run scripts/install-deps.sh)
+endif
+endif
+
+WARN      := -Wall -Wextra
+ifeq ($(WERROR),1)
+WARN      += -Werror
+endif
+OPT       ?= -O2 -g
+DEPFLAGS   = -MMD -MP
+CPPFLAGS  += -D_GNU_SOURCE -I. -I$(GEN)
+CFLAGS    += -std=gnu11 $(OPT) $(WARN) $(DEPFLAGS)
+CXXFLAGS  += -std=c++17 $(OPT) $(WARN) $(DEPFLAGS) -DEIGEN_MPL2_ONLY
+LDLIBS    += -lm -lpthread
+
+# Filled by the fragments.
+BINS         :=
+UNIT_RUNNERS :=
+HIL_TESTS    :=
+BENCHES      :=
+FUZZERS      :=
+INSTALL_BINS :=
+ALL_OBJS     :=
+
+.PHONY: all
+all:
+
+# Fragments may come in any order: libraries have fixed names
+# ($(LIB)/libcontactd_<layer>.a) and lists are only read below.
+include $(sort $(wildcard */module.mk */*/module.mk))
+
+all: $(BINS) $(UNIT_RUNNERS) $(HIL_TESTS)
+
+$(OBJ)/%.c.o: %.c
+	@mkdir -p $(@D)
+	$(CC) $(CPPFLAGS) $(CFLAGS) -c $< -o $@
+
+$(OBJ)/%.cpp.o: %.cpp
+	@mkdir -p $(@D)
+	$(CXX) $(CPPFLAGS) $(CXXFLAGS) -c $< -o $@
+
+# Static libraries: $(call archive,...) keeps the rule in one place.
+$(LIB)/%.a:
+	@mkdir -p $(@D)
+	rm -f $@
+	ar rcs $@ $^
+
+.PHONY: deps
+deps:
+	scripts/install-deps.sh
+
+.PHONY: unit
+unit: $(UNIT_RUNNERS)
+	@scripts/run-unit.sh $(UNIT_RUNNERS)
+
+.PHONY: hil
+hil: all
+	tests/hil/run.sh
+
+.PHONY: test
+test:
+	scripts/install-deps.sh
+	$(MAKE) all
+	$(MAKE) unit
+	$(MAKE) hil
+
+.PHONY: bench
+bench: $(BENCHES)
+	@mkdir -p $(BUILD)/bench
+	@set -e; for b in $(BENCHES); do echo "== $$b"; $$b $(BUILD)/bench; done
+
+.PHONY: fuzz
+FUZZ_SECONDS ?= 60
+fuzz: $(FUZZERS)
+	@set -e; for f in $(FUZZERS); do echo "== $$f ($(FUZZ_SECONDS) s)"; \
+	  mkdir -p $(BUILD)/fuzz/$$(basename $$f); \
+	  $$f -max_total_time=$(FUZZ_SECONDS) $(BUILD)/fuzz/$$(basename $$f) tests/fuzz/corpus/$$(basename $$f); done
+
+.PHONY: install
+install: $(INSTALL_BINS)
+	install -d $(DESTDIR)$(PREFIX)/bin $(DESTDIR)$(PREFIX)/lib/systemd/system $(DESTDIR)$(PREFIX)/share/contactd $(DESTDIR)/etc/contactd
+	install -m 755 $(INSTALL_BINS) $(DESTDIR)$(PREFIX)/bin/
+	install -m 644 config/rig.urdf config/rig.dbc config/rig.yaml $(DESTDIR)$(PREFIX)/share/contactd/
+	install -m 644 config/rig.yaml $(DESTDIR)/etc/contactd/contactd.yaml.example
+	sed 's|@PREFIX@|$(PREFIX)|g' config/contactd.service > $(DESTDIR)$(PREFIX)/lib/systemd/system/contactd.service
+	chmod 644 $(DESTDIR)$(PREFIX)/lib/systemd/system/contactd.service
+
+.PHONY: clean
+clean:
+	rm -rf $(BUILD)
+
+-include $(shell find $(OBJ) -name '*.d' 2>/dev/null)
