@@ -1,0 +1,227 @@
+/*
+ * core/contactd_core.h - public C API of the contactd core: robot model,
+ * O(n̄) dynamics and the extended momentum observer.
+ *
+ * Two objects:
+ *  - cd_model: loaded once from the YAML configuration (sections `model:`,
+ *    `observer:`, `contact:`) and the URDF it names; immutable afterwards, so
+ *    it may be shared by any number of threads.
+ *  - cd_ws: a workspace for one observer instance, allocated at load time
+ *    (cd_ws_new). cd_step() uses nothing else: it allocates no heap memory,
+ *    takes no lock, prints nothing and never blocks.
+ *
+ * Conventions (DESIGN.md §1): twists [linear; angular], wrenches
+ * [force; moment about the frame's origin], SI units (m, kg, s, N, N·m, rad).
+ * The base frame is the URDF root link's frame (the rig mount, fixed in the
+ * world). Rotations are 3x3 row-major arrays of 9 doubles.
+ *
+ * Generalized coordinates: the n real joints in the order of `model.joints`,
+ * followed by every sensor's virtual joint (6 coordinates for a 6-axis F/T
+ * sensor, 1 for a 1-axis torque sensor) in the order of `model.sensors`.
+ *
+ * Sensor wrench conventions: a sensor's virtual-joint force τ_s is the wrench
+ * that the proximal body P exerts on the distal subtree D through the sensor,
+ * in the sensor (joint) frame. A physical F/T sensor usually reports the
+ * wrench the tool side applies to the sensor (= −τ_s, config `reports:
+ * tool_on_sensor`), in its own device frame (config `rotation_rpy:`, the
+ * device frame in the sensor-joint frame). cd_step converts.
+ *
+ * Every function returning int returns 0 on success or one of the negative
+ * CD_E* codes below.
+ */
+#ifndef CONTACTD_CORE_H
+#define CONTACTD_CORE_H
+
+#include <stddef.h>
+#include "core/shapes.h"
+
+#ifdef __cplusplus
+extern "C" {
+#endif
+
+#define CD_MAX_JOINTS   16            /* real (actuated) joints */
+#define CD_MAX_SENSORS  8             /* F/T or torque sensors (virtual joints) */
+#define CD_MAX_LINKS    64            /* URDF links, root included */
+#define CD_MAX_SEGMENTS CD_MAX_SENSORS /* one segment per sensor */
+#define CD_MAX_COORDS   (CD_MAX_JOINTS + 6 * CD_MAX_SENSORS) /* n̄ maximum */
+#define CD_NAME_MAX     64            /* names longer than this are rejected */
+
+/* Error codes (negative). */
+#define CD_EINVAL  (-1)  /* bad argument: NULL pointer, index out of range, bad dt */
+#define CD_ENOENT  (-2)  /* a file (YAML, URDF, mesh) cannot be opened */
+#define CD_EPARSE  (-3)  /* YAML syntax error, unknown/missing key, wrong value type */
+#define CD_EMODEL  (-4)  /* URDF invalid or inconsistent with the config: unknown
+                            joint/link, sensor joint not fixed, movable joint neither
+                            actuated nor locked, non-positive mass, non-physical
+                            inertia, kinematic loop, unsupported joint type */
+#define CD_ERANGE  (-5)  /* a fixed maximum (CD_MAX_*) exceeded */
+#define CD_ENOMEM  (-6)  /* allocation failed (load time only) */
+#define CD_ENUM    (-7)  /* non-finite input or result in cd_step (input NaN/Inf) */
+
+/* Sensor kinds (the value is the number of virtual coordinates). */
+typedef enum {
+    CD_SENSOR_TORQUE1 = 1, /* 1-axis torque sensor about `axis` (sensor frame) */
+    CD_SENSOR_FT6 = 6      /* 6-axis force/torque sensor */
+} cd_sensor_kind;
+
+/* Observer modes. */
+typedef enum {
+    CD_MODE_EXTENDED = 0,  /* momentum observer on all n̄ coordinates (default) */
+    CD_MODE_CLASSICAL = 1, /* joint-level momentum observer only; sensor residuals 0 */
+    CD_MODE_BASELINE = 2   /* classical joint observer, plus the acceleration-based
+                              sensor estimate: q̈̂ = M⁻¹(τ − Cq̇ − g + r) fed to
+                              Newton–Euler to predict each sensor's wrench; the
+                              sensor residual is prediction − measurement */
+} cd_mode;
+
+typedef struct cd_model cd_model;
+typedef struct cd_ws cd_ws;
+
+/* ---- loading ------------------------------------------------------------ */
+
+/*
+ * Load the model and observer configuration.
+ * yaml_path: the configuration file; its `model.urdf` is resolved relative to
+ *   the YAML file's directory unless absolute.
+ * out: receives the model on success (NULL on failure).
+ * err, errlen: on failure, a NUL-terminated message "FILE:LINE: ..." naming the
+ *   offending key or URDF element (err may be NULL if errlen is 0).
+ * Returns 0 or CD_EINVAL, CD_ENOENT, CD_EPARSE, CD_EMODEL, CD_ERANGE, CD_ENOMEM.
+ * Not real-time (allocates, reads files).
+ */
+int cd_model_load(const char *yaml_path, cd_model **out, char *err, size_t errlen);
+
+/* Free a model (NULL is ignored). Free its workspaces first. */
+void cd_model_free(cd_model *m);
+
+/* ---- model accessors (all O(1), valid indices assumed checked: an index
+ * out of range returns -1 / NULL / NaN) ------------------------------------ */
+
+int cd_model_joint_count(const cd_model *m);            /* n */
+const char *cd_model_joint_name(const cd_model *m, int j);
+int cd_model_coord_count(const cd_model *m);            /* n̄ = n + Σ sensor dof */
+
+int cd_model_locked_count(const cd_model *m);
+const char *cd_model_locked_name(const cd_model *m, int i);
+double cd_model_locked_value(const cd_model *m, int i); /* rad or m */
+
+int cd_model_sensor_count(const cd_model *m);
+const char *cd_model_sensor_name(const cd_model *m, int s);
+const char *cd_model_sensor_joint(const cd_model *m, int s); /* URDF fixed joint */
+int cd_model_sensor_kind(const cd_model *m, int s);     /* cd_sensor_kind */
+int cd_model_sensor_dof(const cd_model *m, int s);      /* 6 or 1 */
+int cd_model_sensor_coord(const cd_model *m, int s);    /* first coordinate index in n̄ */
+int cd_model_sensor_parent(const cd_model *m, int s);   /* nearest proximal sensor or -1 */
+int cd_model_sensor_link(const cd_model *m, int s);     /* the sensor joint's child link */
+/* 1-axis sensors: the unit sensing axis in the sensor frame; 6-axis: zeros. */
+int cd_model_sensor_axis(const cd_model *m, int s, double axis[3]);
+
+int cd_model_link_count(const cd_model *m);             /* URDF links incl. root */
+const char *cd_model_link_name(const cd_model *m, int l);
+int cd_model_link_index(const cd_model *m, const char *name); /* -1 if unknown */
+int cd_model_link_parent(const cd_model *m, int l);     /* -1 for the root */
+double cd_model_link_mass(const cd_model *m, int l);    /* kg (root: its URDF mass) */
+/* Segment of a link: the nearest sensor proximal to it (the sensor index);
+ * -1 for links proximal to every sensor (e.g. the fixed mount). */
+int cd_model_link_segment(const cd_model *m, int l);
+
+int cd_model_segment_count(const cd_model *m);          /* = sensor count */
+const char *cd_model_segment_name(const cd_model *m, int seg); /* = sensor name */
+double cd_model_segment_mass(const cd_model *m, int seg); /* kg of the segment's links */
+
+/* Total mass of the moving/weighing system: all links except the world-fixed
+ * root link, kg. */
+double cd_model_total_mass(const cd_model *m);
+void cd_model_gravity_vector(const cd_model *m, double g[3]); /* base frame */
+
+double cd_model_rate_hz(const cd_model *m);             /* observer.rate_hz */
+int cd_model_mode(const cd_model *m);                   /* observer.mode */
+/* Observer gain of coordinate c (0 <= c < n̄), 1/s. */
+double cd_model_gain(const cd_model *m, int c);
+
+/* Collision shapes (all links); *count receives the number. */
+const cd_shape *cd_model_shapes(const cd_model *m, int *count);
+
+/* ---- workspace and real-time step -------------------------------------- */
+
+/* Allocate a workspace for m (not real-time). NULL on allocation failure.
+ * The observer starts in the model's configured mode, uninitialised. */
+cd_ws *cd_ws_new(const cd_model *m);
+void cd_ws_free(cd_ws *ws);
+
+/* Forget the observer state; the next cd_step re-initialises p̄(0). RT-safe. */
+void cd_observer_reset(cd_ws *ws);
+
+/* Select the observer mode (cd_mode) and reset the observer. RT-safe.
+ * Returns 0 or CD_EINVAL for an unknown mode. */
+int cd_ws_set_mode(cd_ws *ws, int mode);
+int cd_ws_mode(const cd_ws *ws);
+
+typedef struct {
+    double q[CD_MAX_JOINTS];   /* joint positions, rad or m, model.joints order */
+    double qd[CD_MAX_JOINTS];  /* joint velocities */
+    double tau[CD_MAX_JOINTS]; /* measured joint torques (motor side of the link) */
+    /* As the device reports it: [f; m] in the device frame, in the device's own
+     * sign convention; core applies the sensor's `reports:` convention and
+     * mounting rotation from the config. A 1-axis sensor reports its single
+     * torque in wrench[s][0] (the rest is ignored). */
+    double wrench[CD_MAX_SENSORS][6];
+    double dt;                 /* time since the previous step, s (> 0) */
+} cd_input;
+
+typedef struct {
+    double r_joint[CD_MAX_JOINTS];         /* joint residuals ≈ filtered τ_ext, N·m or N */
+    /* External wrench on the subtree distal to the sensor, sensor frame,
+     * [f; m about sensor origin]. 1-axis sensors: only the moment along the
+     * sensing axis is observable; it is returned as [0,0,0, r·axis]. */
+    double r_sensor[CD_MAX_SENSORS][6];
+    double r_sensor_base[CD_MAX_SENSORS][6]; /* same, base frame, moment about base origin */
+    double sensor_R[CD_MAX_SENSORS][9], sensor_p[CD_MAX_SENSORS][3]; /* pose in base */
+    /* issue 5 appends contact fields here later */
+} cd_output;
+
+/*
+ * One observer step: forward kinematics, p̄ and n̄ in one forward and one
+ * backward pass, the discrete observer update (trapezoidal rule, see
+ * core/observer.cpp), residuals mapped to the base frame.
+ * The first call after cd_ws_new/cd_observer_reset/cd_ws_set_mode records
+ * p̄(0) and returns zero residuals.
+ * Real-time safe: no heap, no locks, no printing, bounded time.
+ * Returns 0; CD_EINVAL (NULL argument, dt <= 0 or not finite: state unchanged);
+ * CD_ENUM (non-finite input: state unchanged, output zeroed).
+ */
+int cd_step(const cd_model *m, cd_ws *ws, const cd_input *in, cd_output *out);
+
+/* Pose of link l (0 <= l < cd_model_link_count) in the base frame from the
+ * last step's forward kinematics (identity/zero before the first step).
+ * Returns 0 or CD_EINVAL. RT-safe. */
+int cd_ws_link_pose(const cd_ws *ws, int link, double R[9], double p[3]);
+
+/* ---- on-demand inspection (NOT real-time; uses ws as scratch, does not touch
+ * the observer state). q, qd: n joint values. Outputs are dense. ----------- */
+
+/* Joint-space mass matrix M(q) (n×n, row-major), composite rigid bodies. */
+int cd_mass_matrix(const cd_model *m, cd_ws *ws, const double *q, double *M);
+/* Gravity torque g(q) (n). */
+int cd_gravity(const cd_model *m, cd_ws *ws, const double *q, double *g);
+/* Full Coriolis matrix C(q,qd) (n×n, row-major) satisfying Ṁ = C + Cᵀ. */
+int cd_coriolis_matrix(const cd_model *m, cd_ws *ws, const double *q,
+                       const double *qd, double *C);
+/* Cᵀ(q,qd) qd (n), from the full Coriolis matrix. */
+int cd_coriolis_transpose_qd(const cd_model *m, cd_ws *ws, const double *q,
+                             const double *qd, double *ctqd);
+/* Generalized momentum p̄ (n̄) of all coordinates (sensor coordinates in the
+ * sensor frame, [f; m] order for 6-axis). */
+int cd_momentum(const cd_model *m, cd_ws *ws, const double *q, const double *qd,
+                double *pbar);
+/* n̄(q, qd) (n̄): ṗ̄ = τ̄ − n̄ + τ̄_ext. For real joints n = g − Cᵀqd. */
+int cd_nbar(const cd_model *m, cd_ws *ws, const double *q, const double *qd,
+            double *nbar);
+
+/* Human-readable text for a CD_E* code (static string). */
+const char *cd_strerror(int err);
+
+#ifdef __cplusplus
+}
+#endif
+#endif
