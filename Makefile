@@ -26,8 +26,8 @@ PKGS    := lcm eigen3 ccd check urdfdom yaml-0.1 libsystemd
 # with its name instead of a wall of compiler errors.
 pkgcflags = $(shell pkg-config --cflags $(1) 2>/dev/null)
 pkglibs   = $(shell pkg-config --libs $(1) 2>/dev/null)
-ifneq ($(filter-out clean distclean deps,$(MAKECMDGOALS)),)
-missing := $(foreach p,$(PKGS),$(if $(shell pkg-config --exists $(p) && echo y),,$(p)))
+ifneq ($(filter-out clean deps test demo,$(or $(MAKECMDGOALS),all)),)
+missing := $(strip $(foreach p,$(PKGS),$(if $(shell pkg-config --exists $(p) && echo y),,$(p))))
 ifneq ($(missing),)
 $(error missing pkg-config packages: $(missing) -- run scripts/install-deps.sh)
 endif
@@ -88,12 +88,21 @@ unit: $(UNIT_RUNNERS)
 hil: all
 	tests/hil/run.sh
 
+JOBS ?= $(shell nproc 2>/dev/null || echo 2)
+
 .PHONY: test
 test:
 	scripts/install-deps.sh
-	$(MAKE) all
+	$(MAKE) -j$(JOBS) all
 	$(MAKE) unit
 	$(MAKE) hil
+
+# The README's first command: the main job on the reference rig.
+.PHONY: demo
+demo:
+	scripts/install-deps.sh
+	$(MAKE) -j$(JOBS) all
+	scripts/demo.sh
 
 .PHONY: bench
 bench: $(BENCHES)
