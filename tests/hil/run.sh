@@ -53,9 +53,11 @@ uml)
   kernel=$(uml_kernel)
   echo "HIL: host kernel has no CAN; booting the user-mode kernel ($kernel)"
   # The kernel keeps its scratch files in TMPDIR; the console is unused.
-  "$kernel" mem="${UML_MEM:-1536M}" rootfstype=hostfs rootflags=/ rw quiet \
+  # Its exit status says nothing (it can even abort while halting): the
+  # result comes back through $dir/status.
+  ( "$kernel" mem="${UML_MEM:-1536M}" rootfstype=hostfs rootflags=/ rw quiet \
       init="$repo/tests/hil/uml-init.sh" HIL_REPO="$repo" HIL_DIR="$dir" \
-      con=null con0=fd:0,fd:1 < /dev/null > "$dir/console" 2>&1 &
+      con=null con0=fd:0,fd:1 < /dev/null > "$dir/console" 2>&1 ) 2>>"$dir/console" &
   kpid=$!
   tail -n +1 -f --pid=$kpid "$dir/log" &
   tpid=$!
