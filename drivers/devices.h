@@ -1,0 +1,190 @@
+/* contactd drivers: devices -- joint modules, 6-axis strain-gauge F/T sensors
+ * and 1-axis torque sensors -- fed from decoded CAN frames.
+ *
+ * Model: the daemon fills plain configuration structs (from YAML), calls
+ * cd_devset_init once (allocates; resolves signal names against the DBC,
+ * checks units and calibrations), then in the RT loop hands every received
+ * frame to cd_devset_feed and calls cd_devset_update(now) once per tick before
+ * reading samples.  feed/update/read/tare allocate nothing, lock nothing,
+ * print nothing; every problem goes into a counter.
+ *
+ * Time: frame t_ns and now_ns are in one clock (CLOCK_REALTIME ns, which is
+ * what SocketCAN stamps).  Each signal carries the receive time of the frame
+ * it came from and a maximum age from its configuration; a signal older than
+ * that at cd_devset_update time is stale.
+ *
+ * Units: values are SI (rad, rad/s, N m, N).  A signal's DBC unit selects the
+ * conversion: angle rad|deg|mrad|urad, angular velocity rad/s|deg/s|rpm|
+ * mrad/s, torque Nm|N.m|N*m|mNm, force N|mN|kN, gauges any unit (raw counts
+ * are used as decoded).  An unknown unit refuses the configuration.
+ *
+ * F/T output is the wrench [Fx Fy Fz Mx My Mz] in the sensor's own frame and
+ * sign convention: w = C (g - g0) - b, with C the 6x6 calibration matrix
+ * (wrench per gauge unit), g0 a per-gauge zero (config), b the tare bias
+ * (config, or measured by cd_devset_ft_tare).  Mounting rotation and sign
+ * convention are applied by core, not here.
+ */
+#ifndef CONTACTD_DRIVERS_DEVICES_H
+#define CONTACTD_DRIVERS_DEVICES_H
+
+#include <stdbool.h>
+#include <stddef.h>
+#include <stdint.h>
+#include "drivers/can_frame.h"
+#include "drivers/dbc.h"
+
+#ifdef __cplusplus
+extern "C" {
+#endif
+
+#define CD_MAX_JOINTS   16
+#define CD_MAX_FT       8
+#define CD_MAX_TORQUE   8
+#define CD_FT_MAX_PARTS 6   /* messages one F/T sensor's gauges may span */
+#define CD_DEV_NAME_MAX 32
+
+/* A reference to one DBC signal.  message[0] == '\0' means "not used". */
+typedef struct cd_sig_cfg {
+	char    message[CD_NAME_MAX];
+	char    signal[CD_NAME_MAX];
+	int64_t max_age_ns;   /* > 0 for data signals; ignored for counters */
+} cd_sig_cfg;
+
+typedef struct cd_joint_config {
+	char       name[CD_DEV_NAME_MAX]; /* e.g. "panda_joint1" */
+	cd_sig_cfg pos, vel, tau;         /* tau optional (message empty) */
+	cd_sig_cfg seq;                   /* optional counter of the pos message */
+} cd_joint_config;
+
+typedef struct cd_ft_config {
+	char       name[CD_DEV_NAME_MAX];        /* e.g. "ee_ft" */
+	cd_sig_cfg gauge[6];                     /* raw gauge channels g0..g5 */
+	cd_sig_cfg seq[CD_FT_MAX_PARTS];         /* counter in each gauge message;
+	                                            required when gauges span >1 message */
+	double     calib[6][6];                  /* row-major: w = calib * (g - zero) - bias */
+	double     zero[6];                      /* gauge offsets (raw units) */
+	double     bias[6];                      /* wrench bias (N, N m) */
+} cd_ft_config;
+
+typedef struct cd_torque_config {
+	char       name[CD_DEV_NAME_MAX];
+	cd_sig_cfg tau;
+	cd_sig_cfg seq;                          /* optional */
+	double     scale;                        /* multiplies the SI value; 0 means 1 */
+	double     bias;                         /* N m, subtracted after scaling */
+} cd_torque_config;
+
+/* A received value. */
+typedef struct cd_value {
+	double  v;
+	int64_t t_ns;     /* receive time of the frame it came from; 0 = never */
+} cd_value;
+
+typedef struct cd_joint_sample {
+	cd_value q, dq, tau;      /* rad, rad/s, N m */
+	uint8_t  stale;           /* bit 0 q, bit 1 dq, bit 2 tau: older than max age or never received */
+} cd_joint_sample;
+
+typedef struct cd_ft_sample {
+	double   w[6];            /* [Fx Fy Fz Mx My Mz], N and N m, device frame */
+	double   g[6];            /* the raw gauges it came from (after zero) */
+	int64_t  t_ns;            /* latest receive time of its parts; 0 = never */
+	uint32_t seq;             /* counter value of the pair/set (0 without counter) */
+	bool     stale;           /* older than the gauges' max age, or never */
+} cd_ft_sample;
+
+typedef struct cd_torque_sample {
+	cd_value tau;             /* N m */
+	bool     stale;
+} cd_torque_sample;
+
+/* Counters.  Per device ... */
+typedef struct cd_dev_stats {
+	uint64_t samples;         /* complete samples produced */
+	uint64_t stale_events;    /* transitions fresh -> stale (any signal) */
+	uint64_t seq_gaps;        /* counter values skipped (sum of gap sizes) */
+	uint64_t seq_repeats;     /* counter did not advance */
+	uint64_t mismatched;      /* F/T: incomplete sets dropped (parts with differing counters) */
+	uint64_t out_of_range;    /* values outside DBC [min,max], dropped */
+	uint64_t non_finite;      /* computed values that were NaN/inf, dropped */
+} cd_dev_stats;
+
+/* ... and for the whole set. */
+typedef struct cd_devset_stats {
+	uint64_t frames;          /* frames offered to cd_devset_feed */
+	uint64_t used;            /* frames of a message some device uses */
+	uint64_t unknown_id;      /* id not in the DBC */
+	uint64_t unused_id;       /* in the DBC but no device uses it */
+	uint64_t bad_len;         /* wrong length (DLC) or truncated */
+	uint64_t bad_kind;        /* RTR, error frame, FD-ness mismatch */
+} cd_devset_stats;
+
+typedef struct cd_devset cd_devset; /* opaque; allocated by cd_devset_init */
+
+/* Builds the device set.  Resolves every signal against db (which must
+ * outlive the set), checks: names unique and non-empty, every referenced
+ * message/signal exists, units known for the quantity, max ages > 0, a joint's
+ * pos/vel/tau signals, counters are integer signals, calibration finite with
+ * no all-zero row and non-singular (|det| > 1e-12 * max|c|^6), an F/T whose
+ * gauges span several messages has one counter in each of them.  Returns 0 and
+ * *out, or a negative errno (-EINVAL, -ENOMEM) with a message naming the device
+ * and field ("ee_ft: gauge[3]: signal 'G3' not in message 'TOOL_HUB'") in err.
+ * Not RT. */
+int cd_devset_init(cd_devset **out, const cd_dbc *db,
+                   const cd_joint_config *joints, unsigned n_joints,
+                   const cd_ft_config *fts, unsigned n_fts,
+                   const cd_torque_config *torques, unsigned n_torques,
+                   char *err, size_t errsz);
+
+/* Frees the set (NULL allowed).  Not RT. */
+void cd_devset_free(cd_devset *ds);
+
+/* Takes one received frame: looks up its message, decodes it once, updates
+ * every device that uses it, tracks its counters.  Bad frames are counted and
+ * dropped.  Returns 1 if used, 0 if ignored (unknown/unused id), or a negative
+ * errno for a bad frame (-EMSGSIZE length, -EPROTO kind).  RT-safe. */
+int cd_devset_feed(cd_devset *ds, const cd_frame *f);
+
+/* Recomputes staleness at now_ns and counts fresh->stale transitions.
+ * Call once per tick after feeding.  RT-safe. */
+void cd_devset_update(cd_devset *ds, int64_t now_ns);
+
+unsigned cd_devset_n_joints(const cd_devset *ds);
+unsigned cd_devset_n_fts(const cd_devset *ds);
+unsigned cd_devset_n_torques(const cd_devset *ds);
+
+/* Latest samples (copies).  i must be below the corresponding count; returns
+ * -EINVAL otherwise.  Staleness is as of the last cd_devset_update.  RT-safe. */
+int cd_devset_joint(const cd_devset *ds, unsigned i, cd_joint_sample *out);
+int cd_devset_ft(const cd_devset *ds, unsigned i, cd_ft_sample *out);
+int cd_devset_torque(const cd_devset *ds, unsigned i, cd_torque_sample *out);
+
+/* Per-device counters (kind: 'j' joint, 'f' F/T, 't' torque) and set
+ * counters.  Return -EINVAL for a bad kind/index.  RT-safe. */
+int cd_devset_dev_stats(const cd_devset *ds, char kind, unsigned i, cd_dev_stats *out);
+void cd_devset_stats_get(const cd_devset *ds, cd_devset_stats *out);
+
+/* Index of a device by name, or -1.  Not RT (string compare), cheap. */
+int cd_devset_find(const cd_devset *ds, char kind, const char *name);
+
+/* Tare: averages the next n (>= 1) complete samples of F/T sensor i and then
+ * sets its bias so that the averaged wrench reads zero (bias is in wrench
+ * units, so w = C (g - zero) - bias).  While taring, samples keep coming with
+ * the old bias.  Returns 0 or -EINVAL.  RT-safe. */
+int cd_devset_ft_tare(cd_devset *ds, unsigned i, unsigned n);
+
+/* True while a tare of sensor i is in progress. */
+bool cd_devset_ft_taring(const cd_devset *ds, unsigned i);
+
+/* Current bias of sensor i (config value or last tare) into bias[6]. */
+int cd_devset_ft_bias(const cd_devset *ds, unsigned i, double bias[6]);
+
+/* SI factor for a DBC unit string and quantity ('a' angle, 'v' angular
+ * velocity, 't' torque, 'f' force, 'g' gauge: any unit -> 1).  Returns the
+ * factor (> 0), or 0 when the unit is not known for that quantity. */
+double cd_unit_si(const char *unit, char quantity);
+
+#ifdef __cplusplus
+}
+#endif
+#endif
