@@ -1,9 +1,9 @@
 #!/bin/sh
-# init (PID 1) of the user-mode kernel the HIL harness boots: mounts what
-# the tests need, loads the CAN modules, runs inside.sh, then halts. The
-# kernel's own exit status is always 0, so the result goes through a file.
-# HIL_REPO and HIL_DIR come from the kernel command line (the kernel hands
-# unknown KEY=value words to init as environment).
+# init (PID 1) of the user-mode kernel scripts/can-env.sh boots: mounts what
+# programs need, loads the CAN modules, runs can-env-inside.sh, then halts.
+# The kernel's own exit status is always 0, so the result goes through a file.
+# CANENV_REPO and CANENV_DIR come from the kernel command line (the kernel
+# hands unknown KEY=value words to init as environment).
 PATH=/usr/local/sbin:/usr/local/bin:/usr/sbin:/usr/bin:/sbin:/bin
 export PATH
 mount -t proc proc /proc
@@ -19,13 +19,11 @@ ln -sf /proc/self/fd/2 /dev/stderr
 mkdir -p /dev/shm /dev/pts
 mount -t tmpfs shm /dev/shm
 mount -t devpts devpts /dev/pts
-hostname contactd-hil
+hostname contactd-canenv
 m=/usr/lib/uml/modules/$(uname -r)/kernel
 for k in net/can/can.ko net/can/can-raw.ko drivers/net/can/dev/can-dev.ko drivers/net/can/vcan.ko; do
-  insmod "$m/$k" || { echo "uml-init: insmod $k failed" >> "$HIL_DIR/log"; echo 1 > "$HIL_DIR/status"; halt -f; }
+  insmod "$m/$k" || { echo "can-env: insmod $k failed" >> "$CANENV_DIR/log"; echo 1 > "$CANENV_DIR/status"; halt -f; }
 done
-HIL_LOG=$HIL_DIR/log HIL_STATUS=$HIL_DIR/status
-# shellcheck disable=SC2046
-"$HIL_REPO/tests/hil/inside.sh" "$HIL_REPO" "$HIL_STATUS" $(cat "$HIL_DIR/tests") >> "$HIL_LOG" 2>&1
+"$CANENV_REPO/scripts/can-env-inside.sh" "$CANENV_REPO" "$CANENV_DIR" uml >> "$CANENV_DIR/log" 2>&1
 sync
 halt -f
