@@ -1,0 +1,267 @@
+// core/dynamics.cpp - O(N) kinematics, momentum pass and Newton–Euler, and the
+// dense on-demand algorithms (CRBA, Coriolis matrix). See core/dynamics.hpp.
+#include "core/dynamics.hpp"
+
+namespace cd {
+
+void kinematics(const cd_model &m, cd_ws &ws, const double *q, const double *qd)
+{
+    const int N = (int)m.nodes.size();
+    for (int j = 0; j < m.n; j++) {
+        ws.q[j] = q[j];
+        ws.qd[j] = qd[j];
+    }
+    NodeState &r = ws.ns[0];
+    r.X = Pose();
+    r.X0 = Pose();
+    r.v.setZero();
+    r.w.setZero();
+    for (int k = 1; k < N; k++) {
+        const Node &nd = m.nodes[k];
+        NodeState &s = ws.ns[k];
+        const NodeState &ps = ws.ns[nd.parent];
+        double qk = 0, qdk = 0;
+        if (nd.joint >= 0) {
+            qk = q[nd.joint];
+            qdk = qd[nd.joint];
+        }
+        switch (nd.kind) {
+        case NodeKind::Revolute:
+            s.X.R = nd.X_tree.R * axis_rot(nd.axis, qk);
+            s.X.p = nd.X_tree.p;
+            break;
+        case NodeKind::Prismatic:
+            s.X.R = nd.X_tree.R;
+            s.X.p = nd.X_tree.p + nd.X_tree.R * (nd.axis * qk);
+            break;
+        default:
+            s.X = nd.X_tree;
+            break;
+        }
+        s.X0.R = ps.X0.R * s.X.R;
+        s.X0.p = ps.X0.p + ps.X0.R * s.X.p;
+        // Parent twist moved to this origin, then rotated into this frame.
+        const Mat3 Rt = s.X.R.transpose();
+        s.w = Rt * ps.w;
+        s.v = Rt * (ps.v + ps.w.cross(s.X.p));
+        if (nd.kind == NodeKind::Revolute)
+            s.w += nd.axis * qdk;
+        else if (nd.kind == NodeKind::Prismatic)
+            s.v += nd.axis * qdk;
+    }
+}
+
+void momentum_pass(const cd_model &m, cd_ws &ws, bool joints_only)
+{
+    const int N = (int)m.nodes.size();
+    ws.ns[0].hL.setZero();
+    ws.ns[0].hH.setZero();
+    ws.ns[0].wf.setZero();
+    ws.ns[0].wm.setZero();
+    for (int k = 1; k < N; k++) {
+        const Inertia &I = m.nodes[k].inertia;
+        NodeState &s = ws.ns[k];
+        s.hL = I.m * s.v + s.w.cross(I.mc);
+        s.hH = I.IO * s.w + I.mc.cross(s.v);
+        Vec3 g = s.X0.R.transpose() * m.gravity;
+        s.wf = I.m * g;
+        s.wm = I.mc.cross(g);
+    }
+    for (int k = N - 1; k >= 1; k--) {
+        const Node &nd = m.nodes[k];
+        NodeState &s = ws.ns[k];
+        switch (nd.kind) {
+        case NodeKind::Revolute: {
+            ws.pbar[nd.coord] = nd.axis.dot(s.hH);
+            ws.nbar[nd.coord] = nd.axis.dot(s.v.cross(s.hL) + s.w.cross(s.hH) - s.wm);
+            break;
+        }
+        case NodeKind::Prismatic:
+            ws.pbar[nd.coord] = nd.axis.dot(s.hL);
+            ws.nbar[nd.coord] = nd.axis.dot(s.w.cross(s.hL) - s.wf);
+            break;
+        case NodeKind::Sensor6:
+            if (!joints_only) {
+                Vec3 nf = s.w.cross(s.hL) - s.wf;
+                Vec3 nm = s.v.cross(s.hL) + s.w.cross(s.hH) - s.wm;
+                double *p = ws.pbar + nd.coord, *n = ws.nbar + nd.coord;
+                for (int i = 0; i < 3; i++) {
+                    p[i] = s.hL[i];
+                    p[3 + i] = s.hH[i];
+                    n[i] = nf[i];
+                    n[3 + i] = nm[i];
+                }
+            }
+            break;
+        case NodeKind::Sensor1:
+            if (!joints_only) {
+                ws.pbar[nd.coord] = nd.axis.dot(s.hH);
+                ws.nbar[nd.coord] = nd.axis.dot(s.v.cross(s.hL) + s.w.cross(s.hH) - s.wm);
+            }
+            break;
+        case NodeKind::Root:
+            break;
+        }
+        // Hand the subtree's momentum and gravity wrench to the parent (X*).
+        NodeState &ps = ws.ns[nd.parent];
+        const Mat3 &R = s.X.R;
+        const Vec3 &p = s.X.p;
+        Vec3 L = R * s.hL, F = R * s.wf;
+        ps.hL += L;
+        ps.hH += R * s.hH + p.cross(L);
+        ps.wf += F;
+        ps.wm += R * s.wm + p.cross(F);
+    }
+}
+
+void newton_euler(const cd_model &m, cd_ws &ws, const double *qdd, double *tau)
+{
+    const int N = (int)m.nodes.size();
+    ws.ns[0].aL.setZero();
+    ws.ns[0].aA.setZero();
+    ws.ns[0].fF.setZero();
+    ws.ns[0].fM.setZero();
+    for (int k = 1; k < N; k++) {
+        const Node &nd = m.nodes[k];
+        NodeState &s = ws.ns[k];
+        const NodeState &ps = ws.ns[nd.parent];
+        const Mat3 Rt = s.X.R.transpose();
+        // Spatial acceleration: parent's, transformed, plus S qdd + v × S qd.
+        s.aA = Rt * ps.aA;
+        s.aL = Rt * (ps.aL + ps.aA.cross(s.X.p));
+        if (nd.joint >= 0) {
+            double qdk = ws.qd[nd.joint], qddk = qdd[nd.joint];
+            if (nd.kind == NodeKind::Revolute) {
+                Vec3 sa = nd.axis * qdk;      // S qd = [0; a qd]
+                s.aA += nd.axis * qddk + s.w.cross(sa);
+                s.aL += s.v.cross(sa);
+            } else {
+                Vec3 sl = nd.axis * qdk;      // S qd = [a qd; 0]
+                s.aL += nd.axis * qddk + s.w.cross(sl);
+            }
+        }
+        // Own body: I a + v ×* (I v) − f_grav.
+        const Inertia &I = m.nodes[k].inertia;
+        Vec3 L = I.m * s.v + s.w.cross(I.mc);
+        Vec3 H = I.IO * s.w + I.mc.cross(s.v);
+        Vec3 aL = I.m * s.aL + s.aA.cross(I.mc);
+        Vec3 aH = I.IO * s.aA + I.mc.cross(s.aL);
+        Vec3 g = s.X0.R.transpose() * m.gravity;
+        s.fF = aL + s.w.cross(L) - I.m * g;
+        s.fM = aH + s.v.cross(L) + s.w.cross(H) - I.mc.cross(g);
+    }
+    for (int k = N - 1; k >= 1; k--) {
+        const Node &nd = m.nodes[k];
+        NodeState &s = ws.ns[k];
+        if (tau && nd.joint >= 0)
+            tau[nd.joint] = nd.kind == NodeKind::Revolute ? nd.axis.dot(s.fM) : nd.axis.dot(s.fF);
+        NodeState &ps = ws.ns[nd.parent];
+        Vec3 F = s.X.R * s.fF;
+        ps.fF += F;
+        ps.fM += s.X.R * s.fM + s.X.p.cross(F);
+    }
+}
+
+// Motion subspace of a real joint's node, [lin; ang].
+static Vec6 joint_S(const Node &nd)
+{
+    Vec6 S = Vec6::Zero();
+    if (nd.kind == NodeKind::Revolute)
+        S.tail<3>() = nd.axis;
+    else
+        S.head<3>() = nd.axis;
+    return S;
+}
+
+void crba(const cd_model &m, cd_ws &ws)
+{
+    const int N = (int)m.nodes.size();
+    const int n = m.n;
+    Mat6 Ic[MAX_NODES];
+    for (int k = 0; k < N; k++)
+        Ic[k] = k ? m.nodes[k].inertia.matrix() : Mat6::Zero();
+    for (int k = N - 1; k >= 1; k--) {
+        Mat6 X = motion_transform(ws.ns[k].X);
+        Ic[m.nodes[k].parent] += X.transpose() * Ic[k] * X;
+    }
+    ws.M.setZero(n, n);
+    for (int k = 1; k < N; k++) {
+        const Node &nd = m.nodes[k];
+        if (nd.joint < 0)
+            continue;
+        Vec6 F = Ic[k] * joint_S(nd);
+        ws.M(nd.joint, nd.joint) = joint_S(nd).dot(F);
+        int j = k;
+        while (m.nodes[j].parent > 0) {
+            F = motion_transform(ws.ns[j].X).transpose() * F;
+            j = m.nodes[j].parent;
+            if (m.nodes[j].joint >= 0) {
+                double v = joint_S(m.nodes[j]).dot(F);
+                ws.M(nd.joint, m.nodes[j].joint) = v;
+                ws.M(m.nodes[j].joint, nd.joint) = v;
+            }
+        }
+    }
+}
+
+void gravity_torque(const cd_model &m, cd_ws &ws, double *g)
+{
+    // n at zero velocity is g(q); run the momentum pass on a resting copy.
+    const int N = (int)m.nodes.size();
+    for (int k = 0; k < N; k++) {
+        ws.ns[k].v.setZero();
+        ws.ns[k].w.setZero();
+    }
+    momentum_pass(m, ws, true);
+    for (int j = 0; j < m.n; j++)
+        g[j] = ws.nbar[j];
+}
+
+void coriolis_matrix(const cd_model &m, cd_ws &ws, double *Cout)
+{
+    const int N = (int)m.nodes.size();
+    const int n = m.n;
+    // Base-frame (spatial) joint axes s_j, body twists V_b and their rates.
+    Vec6 s0[CD_MAX_JOINTS], sd0[CD_MAX_JOINTS];
+    Vec6 V0[MAX_NODES];
+    Mat6 Xinv[MAX_NODES];   // X_{k←0}: base twists → node k
+    Mat6 Xfwd[MAX_NODES];   // X_{0←k}: node twists → base
+    for (int k = 0; k < N; k++) {
+        Xinv[k] = motion_transform(ws.ns[k].X0);
+        Xfwd[k] = motion_transform(ws.ns[k].X0.inverse());
+        Vec6 vk;
+        vk << ws.ns[k].v, ws.ns[k].w;
+        V0[k] = Xfwd[k] * vk;
+    }
+    for (int k = 1; k < N; k++) {
+        const Node &nd = m.nodes[k];
+        if (nd.joint < 0)
+            continue;
+        s0[nd.joint] = Xfwd[k] * joint_S(nd);
+        sd0[nd.joint] = crm(V0[k], s0[nd.joint]);
+    }
+    Eigen::Matrix<double, CD_MAX_JOINTS, CD_MAX_JOINTS> C;
+    C.setZero();
+    Eigen::Matrix<double, 6, CD_MAX_JOINTS> Jb, Jdb;
+    for (int b = 1; b < N; b++) {
+        if (m.nodes[b].inertia.m == 0 && m.nodes[b].inertia.IO.isZero())
+            continue;
+        Jb.setZero();
+        Jdb.setZero();
+        for (int j = b; j > 0; j = m.nodes[j].parent) {
+            int jj = m.nodes[j].joint;
+            if (jj >= 0) {
+                Jb.col(jj) = s0[jj];
+                Jdb.col(jj) = sd0[jj];
+            }
+        }
+        Mat6 I0 = Xinv[b].transpose() * m.nodes[b].inertia.matrix() * Xinv[b];
+        Eigen::Matrix<double, 6, CD_MAX_JOINTS> A = I0 * Jdb + crf_matrix(V0[b]) * I0 * Jb;
+        C += Jb.transpose() * A;
+    }
+    for (int i = 0; i < n; i++)
+        for (int j = 0; j < n; j++)
+            Cout[i * n + j] = C(i, j);
+}
+
+} // namespace cd

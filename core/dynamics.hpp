@@ -1,0 +1,79 @@
+// core/dynamics.hpp - the workspace and the dynamics algorithms on the tree of
+// core/model.hpp.
+//
+//  - kinematics(): forward pass: node poses (relative and in the base frame)
+//    and body twists v_k (node frame), from q and qd.
+//  - momentum_pass(): backward pass after kinematics(): subtree momentum h_k
+//    and gravity wrench w_k in every node frame, then for every coordinate
+//    p = Sᵀh and n = Sᵀ(v ×* h − w) (DESIGN.md §1). O(N), no matrix, no inverse.
+//  - newton_euler(): inverse dynamics for a given qdd (sensor coordinates have
+//    zero acceleration): the wrench every joint (real or virtual) transmits to
+//    its subtree, Sᵀ of which is the joint force.
+//  - crba(): joint-space mass matrix by composite rigid bodies.
+//  - coriolis_matrix(): the full C(q, qd) with Ṁ = C + Cᵀ, from body Jacobians
+//    (C = Σ_b J_bᵀ (I_b J̇_b + (v_b ×* I_b) J_b), base-frame quantities).
+// All arrays are fixed-size members of cd_ws: none of these functions
+// allocates.
+#ifndef CONTACTD_CORE_DYNAMICS_HPP
+#define CONTACTD_CORE_DYNAMICS_HPP
+
+#include "core/model.hpp"
+
+namespace cd {
+
+constexpr int MAX_NODES = CD_MAX_JOINTS + CD_MAX_SENSORS + 1;
+
+using MatN = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, 0, CD_MAX_JOINTS, CD_MAX_JOINTS>;
+using VecN = Eigen::Matrix<double, Eigen::Dynamic, 1, 0, CD_MAX_JOINTS, 1>;
+
+struct NodeState {
+    Pose X;        // node in parent frame at the current q
+    Pose X0;       // node in the base frame
+    Vec3 v, w;     // twist: linear, angular (node frame)
+    Vec3 hL, hH;   // subtree momentum: linear, angular about the node origin
+    Vec3 wf, wm;   // subtree gravity wrench
+    Vec3 aL, aA;   // spatial acceleration (Newton–Euler only)
+    Vec3 fF, fM;   // transmitted wrench (Newton–Euler only)
+};
+
+} // namespace cd
+
+struct cd_ws {
+    const cd_model *m;
+    int mode;
+    cd::NodeState ns[cd::MAX_NODES];
+    double q[CD_MAX_JOINTS], qd[CD_MAX_JOINTS];
+    double pbar[CD_MAX_COORDS], nbar[CD_MAX_COORDS];
+    // observer state (trapezoidal rule, core/observer.cpp)
+    bool initialised;
+    double p0[CD_MAX_COORDS];     // p̄ at the first step
+    double J[CD_MAX_COORDS];      // ∫ (τ̄ − n̄) dt
+    double Rint[CD_MAX_COORDS];   // ∫ r̄ dt
+    double u_prev[CD_MAX_COORDS]; // τ̄ − n̄ of the previous step
+    double r[CD_MAX_COORDS];      // residuals
+    // scratch for the baseline mode and the inspection functions
+    cd::MatN M;
+    cd::VecN b, x;
+    bool have_pose;               // ns[].X0 holds a step's kinematics
+};
+
+namespace cd {
+
+// Forward kinematics and twists for joint values q, qd (n each).
+void kinematics(const cd_model &m, cd_ws &ws, const double *q, const double *qd);
+// Backward pass: fills ws.pbar, ws.nbar (all n̄ coordinates). With
+// joints_only, sensor coordinates are skipped (classical observer).
+void momentum_pass(const cd_model &m, cd_ws &ws, bool joints_only);
+// Newton–Euler after kinematics(): transmitted wrench of every node for joint
+// accelerations qdd (n) and gravity; fills ns[k].fF/fM. tau (n, may be NULL)
+// receives the real joints' forces.
+void newton_euler(const cd_model &m, cd_ws &ws, const double *qdd, double *tau);
+// Mass matrix into ws.M (n×n) after kinematics().
+void crba(const cd_model &m, cd_ws &ws);
+// Gravity torques g (n) after kinematics() (qd is irrelevant).
+void gravity_torque(const cd_model &m, cd_ws &ws, double *g);
+// Full Coriolis matrix (n×n, row-major) after kinematics().
+void coriolis_matrix(const cd_model &m, cd_ws &ws, double *C);
+
+} // namespace cd
+#endif

@@ -1,0 +1,99 @@
+// core/model.hpp - the internal robot model: a kinematic tree of nodes with
+// real joints and virtual (sensor) joints, and the URDF links hanging on them.
+//
+// Layout (shared with the simulator, which reuses this tree to build an
+// independent forward-dynamics / Newton–Euler simulator):
+//  - Node 0 is the root: the URDF root link and everything rigidly attached to
+//    it, fixed in the world; its inertia takes no part in the dynamics.
+//  - Every other node is the child side of one joint: a real joint (revolute or
+//    prismatic, one coordinate of q) or a sensor's virtual joint (ft6: six
+//    coordinates, S = I6; torque1: one coordinate, S = [0; axis]). Links joined
+//    by non-sensor fixed joints or by locked joints are merged into the node of
+//    their nearest moving/sensor joint; `inertia` is the merged inertia in the
+//    node frame.
+//  - Nodes are topologically ordered: parent < child. A forward loop over
+//    k = 1..N-1 visits parents first; a backward loop visits children first.
+//  - Node frame = the joint's child-side frame (it turns with a revolute joint).
+//    Joint transform: pose of node k in its parent at coordinate q is
+//    X_tree * (revolute: Rot(axis, q); prismatic: Trans(axis·q)).
+#ifndef CONTACTD_CORE_MODEL_HPP
+#define CONTACTD_CORE_MODEL_HPP
+
+#include <string>
+#include <vector>
+
+#include "core/contactd_core.h"
+#include "core/spatial.hpp"
+
+#if defined(__has_include)
+#if __has_include("core/contact_config.h")
+#include "core/contact_config.h"
+#define CD_HAVE_CONTACT_CONFIG 1
+#endif
+#endif
+
+namespace cd {
+
+enum class NodeKind { Root, Revolute, Prismatic, Sensor6, Sensor1 };
+
+struct Node {
+    NodeKind kind = NodeKind::Root;
+    int parent = -1;          // parent node, -1 for the root
+    Pose X_tree;              // joint frame at zero coordinate, in the parent node frame
+    Vec3 axis = Vec3::UnitZ();// unit axis in the node frame (revolute, prismatic, torque1)
+    int coord = -1;           // first coordinate in n̄ (joint j: j; sensor: its block), -1 root
+    int joint = -1;           // real joint index (0..n-1) or -1
+    int sensor = -1;          // sensor index or -1
+    Inertia inertia;          // merged body inertia, node frame (root: unused)
+    std::string urdf_joint;   // URDF joint name ("" for the root)
+};
+
+struct Link {
+    std::string name;
+    int parent = -1;          // parent link, -1 root
+    int node = 0;             // node the link is rigidly attached to
+    Pose in_node;             // link frame in that node's frame
+    double mass = 0;
+    int segment = -1;         // nearest proximal sensor, -1 if none
+};
+
+struct Sensor {
+    std::string name, joint;
+    cd_sensor_kind kind = CD_SENSOR_FT6;
+    Vec3 axis = Vec3::Zero();   // torque1: sensing axis, sensor frame
+    double sign = -1;           // τ_s = sign * R_dev * reported (tool_on_sensor: -1)
+    Mat3 R_dev = Mat3::Identity(); // device frame in the sensor-joint frame
+    int node = -1;              // the virtual joint's node
+    int coord = -1;             // first coordinate in n̄
+    int parent = -1;            // nearest proximal sensor, -1 if none
+    int link = -1;              // child link of the sensor joint
+};
+
+} // namespace cd
+
+// The opaque C handle. Immutable after cd_model_load.
+struct cd_model {
+    std::string yaml_path, urdf_path;
+    std::vector<cd::Node> nodes;
+    std::vector<cd::Link> links;
+    std::vector<cd::Sensor> sensors;
+    std::vector<std::string> joint_names;     // model.joints order
+    std::vector<int> joint_node;              // node of joint j
+    std::vector<std::string> locked_names;
+    std::vector<double> locked_values;
+    std::vector<cd_shape> shapes;
+    std::vector<std::vector<double>> mesh_vertices; // storage behind shapes[].vertices
+    int n = 0;                                // real joints
+    int nbar = 0;                             // n + Σ sensor dof
+    cd::Vec3 gravity = cd::Vec3(0, 0, -9.81); // base frame
+    double rate_hz = 8000;
+    int mode = CD_MODE_EXTENDED;
+    double gain[CD_MAX_COORDS] = {};          // 1/s per coordinate
+    double total_mass = 0;
+    std::vector<double> segment_mass;
+#ifdef CD_HAVE_CONTACT_CONFIG
+    cd_contact_config contact;                // parsed by cd_contact_config_parse
+#endif
+};
+
+#endif

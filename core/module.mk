@@ -1,0 +1,47 @@
+# core/: robot model, O(n̄) dynamics, observers (C++17 + Eigen behind a C API).
+# Every core/*.cpp joins libcontactd_core.a (the localization files too).
+
+CORE_SRCS    := $(sort $(wildcard core/*.cpp))
+CORE_OBJS    := $(patsubst %.cpp,$(OBJ)/%.cpp.o,$(CORE_SRCS))
+CORE_CFLAGS  := $(call pkgcflags,eigen3 urdfdom ccd yaml-0.1)
+# What a program linking libcontactd_core.a needs after it.
+CORE_LDLIBS  := $(call pkglibs,urdfdom ccd yaml-0.1) -lstdc++ -lm
+
+$(OBJ)/core/%.cpp.o: CXXFLAGS += $(CORE_CFLAGS)
+$(LIB)/libcontactd_core.a: $(CORE_OBJS)
+ALL_OBJS += $(CORE_OBJS)
+
+# contactd-model: inspection tool.
+$(OBJ)/core/tools/contactd_model.cpp.o: CXXFLAGS += $(CORE_CFLAGS)
+$(BIN)/contactd-model: $(OBJ)/core/tools/contactd_model.cpp.o $(LIB)/libcontactd_core.a
+	@mkdir -p $(@D)
+	$(CXX) $(LDFLAGS) -o $@ $^ $(CORE_LDLIBS) $(LDLIBS)
+BINS += $(BIN)/contactd-model
+INSTALL_BINS += $(BIN)/contactd-model
+
+# Unit tests: one Check runner from every tests/unit/core/test_*.cpp. Each
+# file test_<name>.cpp defines `extern "C" Suite *suite_<name>(void)`; the list
+# of suites is generated from the file names, so adding a file is enough.
+CORE_TEST_SRCS  := $(sort $(wildcard tests/unit/core/test_*.cpp))
+CORE_TEST_NAMES := $(patsubst tests/unit/core/test_%.cpp,%,$(CORE_TEST_SRCS))
+CORE_TEST_OBJS  := $(patsubst %.cpp,$(OBJ)/%.cpp.o,$(CORE_TEST_SRCS) tests/unit/core/main.cpp)
+CORE_SUITES_H   := $(GEN)/test_core_suites.h
+
+$(CORE_SUITES_H): $(CORE_TEST_SRCS) core/module.mk
+	@mkdir -p $(@D)
+	@{ for n in $(CORE_TEST_NAMES); do printf 'CD_SUITE(%s)\n' $$n; done; } > $@.tmp
+	@cmp -s $@.tmp $@ || mv $@.tmp $@; rm -f $@.tmp
+
+$(OBJ)/tests/unit/core/main.cpp.o: $(CORE_SUITES_H)
+$(OBJ)/tests/unit/core/%.cpp.o: CXXFLAGS += $(CORE_CFLAGS) $(call pkgcflags,check)
+$(BIN)/test_core: $(CORE_TEST_OBJS) $(LIB)/libcontactd_core.a
+	@mkdir -p $(@D)
+	$(CXX) $(LDFLAGS) -o $@ $^ $(CORE_LDLIBS) $(call pkglibs,check) $(LDLIBS)
+UNIT_RUNNERS += $(BIN)/test_core
+
+# Benchmark: observer step vs the dense route.
+$(OBJ)/bench/core/%.cpp.o: CXXFLAGS += $(CORE_CFLAGS)
+$(BIN)/bench_core: $(OBJ)/bench/core/bench_core.cpp.o $(LIB)/libcontactd_core.a
+	@mkdir -p $(@D)
+	$(CXX) $(LDFLAGS) -o $@ $^ $(CORE_LDLIBS) $(LDLIBS)
+BENCHES += $(BIN)/bench_core

@@ -1,0 +1,283 @@
+// contactd-model: inspect the robot model of a contactd configuration.
+//
+//   contactd-model info --config FILE
+//   contactd-model dynamics --config FILE --q q1,...,qn --qd qd1,...,qdn
+//
+// `info` prints joints, locked joints, sensors, segments and masses (JSON);
+// `dynamics` prints M, g, n = g − Cᵀq̇, p = M q̇ and, per sensor, the virtual
+// joint's p and n̄ in sensor coordinates [force; moment] (JSON).
+#include <cerrno>
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <cstring>
+#include <string>
+#include <vector>
+
+#include "core/contactd_core.h"
+
+static void usage(FILE *f)
+{
+    fprintf(f, "usage: contactd-model info --config FILE\n"
+               "       contactd-model dynamics --config FILE --q q1,...,qn --qd qd1,...,qdn\n");
+}
+
+static int parse_list(const char *opt, const char *s, int n, std::vector<double> &out)
+{
+    out.clear();
+    const char *p = s;
+    while (*p) {
+        char *end;
+        errno = 0;
+        double v = strtod(p, &end);
+        if (end == p || errno || !std::isfinite(v) || (*end && *end != ',')) {
+            fprintf(stderr, "contactd-model: %s: item %zu: expected a number, got '%.*s'\n", opt, out.size() + 1,
+                    (int)strcspn(p, ","), p);
+            return -1;
+        }
+        out.push_back(v);
+        p = *end ? end + 1 : end;
+        if (*end == ',' && !*p) {
+            fprintf(stderr, "contactd-model: %s: trailing comma\n", opt);
+            return -1;
+        }
+    }
+    if ((int)out.size() != n) {
+        fprintf(stderr, "contactd-model: %s: expected %d comma-separated values (one per joint), got %zu\n", opt, n,
+                out.size());
+        return -1;
+    }
+    return 0;
+}
+
+static void jnum(double v) { printf("%.17g", v); }
+
+static void jarr(const double *v, int n)
+{
+    printf("[");
+    for (int i = 0; i < n; i++) {
+        if (i)
+            printf(",");
+        jnum(v[i]);
+    }
+    printf("]");
+}
+
+static void jstr(const char *s)
+{
+    putchar('"');
+    for (; *s; s++) {
+        if (*s == '"' || *s == '\\')
+            printf("\\%c", *s);
+        else if ((unsigned char)*s < 0x20)
+            printf("\\u%04x", *s);
+        else
+            putchar(*s);
+    }
+    putchar('"');
+}
+
+static const char *kind_name(int k) { return k == CD_SENSOR_FT6 ? "ft6" : "torque1"; }
+
+static int info(const cd_model *m)
+{
+    int n = cd_model_joint_count(m), ns = cd_model_sensor_count(m), nl = cd_model_link_count(m);
+    printf("{\"joints\":[");
+    for (int j = 0; j < n; j++)
+        printf("%s", j ? "," : ""), jstr(cd_model_joint_name(m, j));
+    printf("],\n \"locked\":[");
+    for (int i = 0; i < cd_model_locked_count(m); i++) {
+        printf("%s{\"name\":", i ? "," : "");
+        jstr(cd_model_locked_name(m, i));
+        printf(",\"value\":");
+        jnum(cd_model_locked_value(m, i));
+        printf("}");
+    }
+    printf("],\n \"coordinates\":%d,\n \"sensors\":[", cd_model_coord_count(m));
+    for (int s = 0; s < ns; s++) {
+        printf("%s\n  {\"name\":", s ? "," : "");
+        jstr(cd_model_sensor_name(m, s));
+        printf(",\"joint\":");
+        jstr(cd_model_sensor_joint(m, s));
+        printf(",\"kind\":\"%s\",\"dof\":%d,\"coord\":%d,\"parent\":", kind_name(cd_model_sensor_kind(m, s)),
+               cd_model_sensor_dof(m, s), cd_model_sensor_coord(m, s));
+        int p = cd_model_sensor_parent(m, s);
+        if (p >= 0)
+            jstr(cd_model_sensor_name(m, p));
+        else
+            printf("null");
+        printf(",\"link\":");
+        jstr(cd_model_link_name(m, cd_model_sensor_link(m, s)));
+        if (cd_model_sensor_kind(m, s) == CD_SENSOR_TORQUE1) {
+            double a[3];
+            cd_model_sensor_axis(m, s, a);
+            printf(",\"axis\":");
+            jarr(a, 3);
+        }
+        printf("}");
+    }
+    printf("],\n \"segments\":[");
+    for (int g = 0; g < cd_model_segment_count(m); g++) {
+        printf("%s\n  {\"name\":", g ? "," : "");
+        jstr(cd_model_segment_name(m, g));
+        printf(",\"mass\":");
+        jnum(cd_model_segment_mass(m, g));
+        printf(",\"links\":[");
+        int k = 0;
+        for (int l = 0; l < nl; l++)
+            if (cd_model_link_segment(m, l) == g)
+                printf("%s", k++ ? "," : ""), jstr(cd_model_link_name(m, l));
+        printf("]}");
+    }
+    printf("],\n \"links\":[");
+    for (int l = 0; l < nl; l++) {
+        printf("%s\n  {\"name\":", l ? "," : "");
+        jstr(cd_model_link_name(m, l));
+        printf(",\"mass\":");
+        jnum(cd_model_link_mass(m, l));
+        printf(",\"segment\":");
+        int g = cd_model_link_segment(m, l);
+        if (g >= 0)
+            jstr(cd_model_segment_name(m, g));
+        else
+            printf("null");
+        printf("}");
+    }
+    printf("],\n \"total_mass\":");
+    jnum(cd_model_total_mass(m));
+    int nshape;
+    cd_model_shapes(m, &nshape);
+    printf(",\n \"collision_shapes\":%d,\n \"observer\":{\"rate_hz\":", nshape);
+    jnum(cd_model_rate_hz(m));
+    static const char *modes[] = {"extended", "classical", "baseline"};
+    printf(",\"mode\":\"%s\",\"gains\":", modes[cd_model_mode(m)]);
+    std::vector<double> k(cd_model_coord_count(m));
+    for (size_t i = 0; i < k.size(); i++)
+        k[i] = cd_model_gain(m, (int)i);
+    jarr(k.data(), (int)k.size());
+    printf("}}\n");
+    return 0;
+}
+
+static int dynamics(const cd_model *m, const std::vector<double> &q, const std::vector<double> &qd)
+{
+    int n = cd_model_joint_count(m), nb = cd_model_coord_count(m);
+    cd_ws *ws = cd_ws_new(m);
+    if (!ws) {
+        fprintf(stderr, "contactd-model: out of memory\n");
+        return 1;
+    }
+    std::vector<double> M(n * n), g(n), ctq(n), pb(nb), nbv(nb);
+    int rc = cd_mass_matrix(m, ws, q.data(), M.data());
+    if (!rc)
+        rc = cd_gravity(m, ws, q.data(), g.data());
+    if (!rc)
+        rc = cd_coriolis_transpose_qd(m, ws, q.data(), qd.data(), ctq.data());
+    if (!rc)
+        rc = cd_momentum(m, ws, q.data(), qd.data(), pb.data());
+    if (!rc)
+        rc = cd_nbar(m, ws, q.data(), qd.data(), nbv.data());
+    cd_ws_free(ws);
+    if (rc) {
+        fprintf(stderr, "contactd-model: %s\n", cd_strerror(rc));
+        return 1;
+    }
+    // n and p from the dense route (M, g, Cᵀq̇): the O(n̄) values of the
+    // sensor blocks come from the same model and agree for the joints.
+    std::vector<double> nj(n), pj(n);
+    for (int i = 0; i < n; i++) {
+        nj[i] = g[i] - ctq[i];
+        double s = 0;
+        for (int j = 0; j < n; j++)
+            s += M[i * n + j] * qd[j];
+        pj[i] = s;
+    }
+    printf("{\"joints\":[");
+    for (int j = 0; j < n; j++)
+        printf("%s", j ? "," : ""), jstr(cd_model_joint_name(m, j));
+    printf("],\n \"M\":[");
+    for (int i = 0; i < n; i++) {
+        printf("%s", i ? ",\n  " : "");
+        jarr(&M[i * n], n);
+    }
+    printf("],\n \"g\":");
+    jarr(g.data(), n);
+    printf(",\n \"n\":");
+    jarr(nj.data(), n);
+    printf(",\n \"p\":");
+    jarr(pj.data(), n);
+    printf(",\n \"sensors\":[");
+    for (int s = 0; s < cd_model_sensor_count(m); s++) {
+        int c = cd_model_sensor_coord(m, s), d = cd_model_sensor_dof(m, s);
+        printf("%s\n  {\"name\":", s ? "," : "");
+        jstr(cd_model_sensor_name(m, s));
+        printf(",\"p\":");
+        jarr(&pb[c], d);
+        printf(",\"n\":");
+        jarr(&nbv[c], d);
+        printf("}");
+    }
+    printf("]}\n");
+    return 0;
+}
+
+int main(int argc, char **argv)
+{
+    if (argc < 2) {
+        usage(stderr);
+        return 2;
+    }
+    std::string cmd = argv[1];
+    if (cmd == "-h" || cmd == "--help") {
+        usage(stdout);
+        return 0;
+    }
+    if (cmd != "info" && cmd != "dynamics") {
+        fprintf(stderr, "contactd-model: unknown command '%s' (expected info or dynamics)\n", argv[1]);
+        usage(stderr);
+        return 2;
+    }
+    const char *config = nullptr, *qs = nullptr, *qds = nullptr;
+    for (int i = 2; i < argc; i++) {
+        std::string a = argv[i];
+        const char **dst = a == "--config" ? &config : a == "--q" ? &qs : a == "--qd" ? &qds : nullptr;
+        if (!dst || (cmd == "info" && dst != &config)) {
+            fprintf(stderr, "contactd-model %s: unknown option '%s'\n", cmd.c_str(), argv[i]);
+            usage(stderr);
+            return 2;
+        }
+        if (i + 1 >= argc) {
+            fprintf(stderr, "contactd-model: option %s needs a value\n", argv[i]);
+            return 2;
+        }
+        *dst = argv[++i];
+    }
+    if (!config) {
+        fprintf(stderr, "contactd-model %s: --config FILE is required\n", cmd.c_str());
+        return 2;
+    }
+    if (cmd == "dynamics" && (!qs || !qds)) {
+        fprintf(stderr, "contactd-model dynamics: --q and --qd are required\n");
+        return 2;
+    }
+    cd_model *m;
+    char err[1024];
+    int rc = cd_model_load(config, &m, err, sizeof err);
+    if (rc) {
+        fprintf(stderr, "contactd-model: %s\n", err);
+        return 1;
+    }
+    int status;
+    if (cmd == "info") {
+        status = info(m);
+    } else {
+        std::vector<double> q, qd;
+        int n = cd_model_joint_count(m);
+        if (parse_list("--q", qs, n, q) || parse_list("--qd", qds, n, qd))
+            status = 2;
+        else
+            status = dynamics(m, q, qd);
+    }
+    cd_model_free(m);
+    return status;
+}
