@@ -1,0 +1,46 @@
+# Tools for the people who use contactd (issue 8): the live monitor, the example
+# supervisor, the LCM-log plots, lcm-spy, the demo. See docs/.
+
+TOOLS_LCMCONF_OBJS := $(OBJ)/tools/monitor/lcmconf.c.o $(OBJ)/tools/monitor/view.c.o
+TOOLS_MON_OBJS     := $(OBJ)/tools/monitor/monitor.c.o
+TOOLS_SUP_OBJS     := $(OBJ)/tools/examples/policy.c.o $(OBJ)/tools/examples/supervisor.c.o
+TOOLS_ALL_OBJS     := $(TOOLS_LCMCONF_OBJS) $(TOOLS_MON_OBJS) $(TOOLS_SUP_OBJS) \
+                      $(OBJ)/tests/unit/tools/test_tools.c.o
+TOOLS_LDLIBS       := $(LIB)/libcontactd_lcm.a $(call pkglibs,lcm yaml-0.1)
+
+# They include generated LCM headers.
+$(TOOLS_ALL_OBJS): CFLAGS += $(call pkgcflags,lcm yaml-0.1)
+$(TOOLS_ALL_OBJS): | $(LCM_STAMP)
+
+$(BIN)/contactd-monitor: $(TOOLS_MON_OBJS) $(TOOLS_LCMCONF_OBJS) $(LIB)/libcontactd_lcm.a
+	@mkdir -p $(@D)
+	$(CC) $(LDFLAGS) -o $@ $(filter %.o,$^) $(TOOLS_LDLIBS) $(LDLIBS)
+
+$(BIN)/contactd-supervisor-example: $(TOOLS_SUP_OBJS) $(TOOLS_LCMCONF_OBJS) $(LIB)/libcontactd_lcm.a
+	@mkdir -p $(@D)
+	$(CC) $(LDFLAGS) -o $@ $(filter %.o,$^) $(TOOLS_LDLIBS) $(LDLIBS)
+
+$(BIN)/test_tools: $(OBJ)/tests/unit/tools/test_tools.c.o $(OBJ)/tools/examples/policy.c.o \
+                   $(TOOLS_LCMCONF_OBJS) $(LIB)/libcontactd_lcm.a
+	@mkdir -p $(@D)
+	$(CC) $(LDFLAGS) -o $@ $(filter %.o,$^) $(TOOLS_LDLIBS) $(call pkglibs,check) $(LDLIBS)
+
+# The Python interpreter that has lcm, numpy and matplotlib (the one
+# scripts/install-deps.sh served), pinned at build time: inside the CAN
+# environment PATH starts with /usr/bin, whose python3 may be another one.
+TOOLS_PYTHON := $(BUILD)/tools/python3
+$(TOOLS_PYTHON):
+	@mkdir -p $(@D)
+	ln -sfn "$$($${PYTHON:-python3} -c 'import sys; print(sys.executable)')" $@
+
+BINS         += $(BIN)/contactd-monitor $(BIN)/contactd-supervisor-example $(TOOLS_PYTHON)
+INSTALL_BINS += $(BIN)/contactd-monitor
+UNIT_RUNNERS += $(BIN)/test_tools
+HIL_TESTS    += $(BIN)/contactd-monitor $(BIN)/contactd-supervisor-example $(TOOLS_PYTHON) $(LCM_JAR)
+
+# lcm-spy with a class path that works on Java 17 (the packaged wrapper passes
+# -Xincgc, which Java 17 refuses). SPY_ARGS, e.g. SPY_ARGS=--lcm-url=udpm://...
+SPY_CLASSPATH := $(LCM_JAR):/usr/share/java/lcm.jar:/usr/share/java/jchart2d.jar
+.PHONY: spy
+spy: $(LCM_JAR)
+	java -cp $(SPY_CLASSPATH) lcm.spy.Spy $(SPY_ARGS)

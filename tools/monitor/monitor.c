@@ -1,0 +1,266 @@
+/* contactd-monitor: a live terminal view of a running contactd, from LCM.
+ *
+ *   contactd-monitor [--config FILE] [--url URL] [--json] [--once]
+ *                    [--interval S] [--timeout S] [--count N]
+ *                    [--status-channel C] [--residual-channel C] [--contacts-channel C]
+ *
+ * Channels and URL come from the configuration's `lcm:` section (the same file
+ * the daemon reads), overridden by the options. Every --interval seconds it
+ * prints the newest status, residuals and contacts: redrawn in place on a
+ * terminal, as successive blocks (or JSON lines) on a pipe or a log file.
+ */
+#include <errno.h>
+#include <getopt.h>
+#include <math.h>
+#include <signal.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <sys/select.h>
+#include <time.h>
+#include <unistd.h>
+#include <lcm/lcm.h>
+
+#include "tools/monitor/lcmconf.h"
+#include "tools/monitor/view.h"
+
+static volatile sig_atomic_t stop_requested;
+
+static void on_signal(int sig)
+{
+	(void)sig;
+	stop_requested = 1;
+}
+
+static double now_s(void)
+{
+	struct timespec ts;
+	clock_gettime(CLOCK_MONOTONIC, &ts);
+	return (double)ts.tv_sec + (double)ts.tv_nsec * 1e-9;
+}
+
+static void on_status(const lcm_recv_buf_t *rb, const char *ch, const contactd_status_t *m, void *u)
+{
+	(void)rb;
+	(void)ch;
+	cdt_view_put_status(u, m, now_s());
+}
+
+static void on_residual(const lcm_recv_buf_t *rb, const char *ch, const contactd_residual_t *m, void *u)
+{
+	(void)rb;
+	(void)ch;
+	cdt_view_put_residual(u, m, now_s());
+}
+
+static void on_contacts(const lcm_recv_buf_t *rb, const char *ch, const contactd_contacts_t *m, void *u)
+{
+	(void)rb;
+	(void)ch;
+	cdt_view_put_contacts(u, m, now_s());
+}
+
+static void usage(FILE *out)
+{
+	fputs("usage: contactd-monitor [options]\n"
+	      "  --config FILE          contactd configuration to take the LCM URL and channels from\n"
+	      "                         (default: $CONTACTD_CONFIG, the repository's config/rig.yaml,\n"
+	      "                         /etc/contactd/contactd.yaml, or the installed rig.yaml)\n"
+	      "  --url URL              LCM URL (default: the configuration's, else $LCM_DEFAULT_URL)\n"
+	      "  --json                 one JSON object per update instead of the text view\n"
+	      "  --once                 print one complete snapshot (status and residuals received) and exit\n"
+	      "  --interval S           seconds between updates (default 0.5)\n"
+	      "  --timeout S            with --once: give up after S seconds (default 5), exit status 2\n"
+	      "  --count N              exit after N updates\n"
+	      "  --status-channel C, --residual-channel C, --contacts-channel C\n"
+	      "                         channel names (default: the configuration's, else CONTACTD_STATUS,\n"
+	      "                         CONTACTD_RESIDUAL, CONTACTD_CONTACTS)\n", out);
+}
+
+static int parse_positive(const char *opt, const char *s, double *out)
+{
+	char *end;
+	errno = 0;
+	double x = strtod(s, &end);
+	if (errno || end == s || *end || !(x > 0) || !isfinite(x)) {
+		fprintf(stderr, "contactd-monitor: %s: expected a positive number of seconds, got '%s'\n", opt, s);
+		return -1;
+	}
+	*out = x;
+	return 0;
+}
+
+int main(int argc, char **argv)
+{
+	enum { O_CONFIG = 256, O_URL, O_JSON, O_ONCE, O_INTERVAL, O_TIMEOUT, O_COUNT, O_CH_S, O_CH_R, O_CH_C };
+	static const struct option opts[] = {
+		{ "config", required_argument, 0, O_CONFIG },
+		{ "url", required_argument, 0, O_URL },
+		{ "json", no_argument, 0, O_JSON },
+		{ "once", no_argument, 0, O_ONCE },
+		{ "interval", required_argument, 0, O_INTERVAL },
+		{ "timeout", required_argument, 0, O_TIMEOUT },
+		{ "count", required_argument, 0, O_COUNT },
+		{ "status-channel", required_argument, 0, O_CH_S },
+		{ "residual-channel", required_argument, 0, O_CH_R },
+		{ "contacts-channel", required_argument, 0, O_CH_C },
+		{ "help", no_argument, 0, 'h' },
+		{ 0, 0, 0, 0 },
+	};
+	const char *config = NULL, *url = NULL, *chs = NULL, *chr = NULL, *chc = NULL;
+	int json = 0, once = 0;
+	long count = 0;
+	double interval = 0.5, timeout = 5.0;
+	int o;
+	while ((o = getopt_long(argc, argv, "h", opts, NULL)) != -1) {
+		switch (o) {
+		case O_CONFIG: config = optarg; break;
+		case O_URL: url = optarg; break;
+		case O_JSON: json = 1; break;
+		case O_ONCE: once = 1; break;
+		case O_INTERVAL: if (parse_positive("--interval", optarg, &interval)) return 1; break;
+		case O_TIMEOUT: if (parse_positive("--timeout", optarg, &timeout)) return 1; break;
+		case O_COUNT: {
+			char *end;
+			count = strtol(optarg, &end, 10);
+			if (*end || count <= 0) {
+				fprintf(stderr, "contactd-monitor: --count: expected a positive integer, got '%s'\n", optarg);
+				return 1;
+			}
+			break;
+		}
+		case O_CH_S: chs = optarg; break;
+		case O_CH_R: chr = optarg; break;
+		case O_CH_C: chc = optarg; break;
+		case 'h': usage(stdout); return 0;
+		default: usage(stderr); return 1;
+		}
+	}
+	if (optind < argc) {
+		fprintf(stderr, "contactd-monitor: unexpected argument '%s'\n", argv[optind]);
+		usage(stderr);
+		return 1;
+	}
+
+	cdt_lcmconf lc;
+	cdt_lcmconf_defaults(&lc);
+	char path[4096], err[512];
+	if (config) {
+		snprintf(path, sizeof path, "%s", config);
+	} else if (cdt_default_config(argv[0], path, sizeof path) != 0) {
+		path[0] = 0;      /* no configuration anywhere: the defaults hold */
+	}
+	if (path[0] && cdt_lcmconf_load(path, &lc, err, sizeof err) != 0) {
+		fprintf(stderr, "contactd-monitor: %s\n", err);
+		return 1;
+	}
+	if (url)
+		snprintf(lc.url, sizeof lc.url, "%s", url);
+	if (chs)
+		snprintf(lc.status, sizeof lc.status, "%s", chs);
+	if (chr)
+		snprintf(lc.residual, sizeof lc.residual, "%s", chr);
+	if (chc)
+		snprintf(lc.contacts, sizeof lc.contacts, "%s", chc);
+
+	lcm_t *lcm = lcm_create(lc.url[0] ? lc.url : NULL);
+	if (!lcm) {
+		fprintf(stderr, "contactd-monitor: cannot open LCM at '%s' (multicast route on this host? see docs/lcm.md)\n",
+			lc.url[0] ? lc.url : getenv("LCM_DEFAULT_URL") ? getenv("LCM_DEFAULT_URL") : "(LCM default)");
+		return 1;
+	}
+	cdt_view v;
+	cdt_view_init(&v);
+	snprintf(v.url, sizeof v.url, "%s", lc.url[0] ? lc.url : getenv("LCM_DEFAULT_URL") ? getenv("LCM_DEFAULT_URL") : "");
+	snprintf(v.ch_status, sizeof v.ch_status, "%s", lc.status);
+	snprintf(v.ch_residual, sizeof v.ch_residual, "%s", lc.residual);
+	snprintf(v.ch_contacts, sizeof v.ch_contacts, "%s", lc.contacts);
+	contactd_status_t_subscribe(lcm, lc.status, on_status, &v);
+	contactd_residual_t_subscription_t *rs = contactd_residual_t_subscribe(lcm, lc.residual, on_residual, &v);
+	contactd_contacts_t_subscribe(lcm, lc.contacts, on_contacts, &v);
+	/* The residuals come at up to 8 kHz: let the socket queue absorb a slow terminal. */
+	contactd_residual_t_subscription_set_queue_capacity(rs, 1000);
+	if (!once)
+		fprintf(stderr, "contactd-monitor: listening on %s (%s, %s, %s)\n",
+			v.url[0] ? v.url : "(LCM default URL)", lc.status, lc.residual, lc.contacts);
+
+	struct sigaction sa;
+	memset(&sa, 0, sizeof sa);
+	sa.sa_handler = on_signal;
+	sigaction(SIGINT, &sa, NULL);
+	sigaction(SIGTERM, &sa, NULL);
+	signal(SIGPIPE, SIG_IGN);
+
+	int tty = !json && isatty(STDOUT_FILENO);
+	int fd = lcm_get_fileno(lcm);
+	double t0 = now_s(), next = t0 + interval, complete_at = 0;
+	long updates = 0;
+	int rc = 0;
+	cdt_view_tick_rate(&v, t0);
+	while (!stop_requested) {
+		double now = now_s();
+		double wait = next - now;
+		if (wait < 0)
+			wait = 0;
+		fd_set fds;
+		FD_ZERO(&fds);
+		FD_SET(fd, &fds);
+		struct timeval tv = { (time_t)wait, (suseconds_t)((wait - floor(wait)) * 1e6) };
+		int n = select(fd + 1, &fds, NULL, NULL, &tv);
+		if (n < 0 && errno != EINTR) {
+			perror("contactd-monitor: select");
+			rc = 1;
+			break;
+		}
+		if (n > 0 && lcm_handle(lcm) != 0) {
+			fprintf(stderr, "contactd-monitor: lcm_handle failed\n");
+			rc = 1;
+			break;
+		}
+		now = now_s();
+		if (once) {
+			/* Complete: status and residuals seen; contacts only flow while a
+			 * contact is active or at a change, so wait one interval more for them. */
+			if (!complete_at && v.n_status && v.n_residual)
+				complete_at = now;
+			int done = complete_at && (v.n_contacts || now - complete_at >= interval);
+			if (!done && now - t0 < timeout)
+				continue;
+			cdt_view_tick_rate(&v, now);
+			if (json)
+				cdt_view_json(stdout, &v, now);
+			else
+				cdt_view_text(stdout, &v, now);
+			fflush(stdout);
+			if (!done) {
+				fprintf(stderr, "contactd-monitor: no complete snapshot within %.1f s:%s%s on %s\n",
+					timeout, v.n_status ? "" : " no status", v.n_residual ? "" : " no residuals",
+					v.url[0] ? v.url : "(LCM default URL)");
+				rc = 2;
+			}
+			break;
+		}
+		if (now < next)
+			continue;
+		next += interval;
+		if (next < now)
+			next = now + interval;
+		cdt_view_tick_rate(&v, now);
+		if (json) {
+			cdt_view_json(stdout, &v, now);
+		} else {
+			if (tty)
+				fputs("\033[H\033[2J", stdout);
+			cdt_view_text(stdout, &v, now);
+			if (!tty)
+				fputc('\n', stdout);
+		}
+		if (fflush(stdout) != 0 || ferror(stdout))
+			break;      /* reader gone */
+		if (count && ++updates >= count)
+			break;
+	}
+	cdt_view_free(&v);
+	lcm_destroy(lcm);
+	return rc;
+}
