@@ -3,7 +3,7 @@
 
 CORE_SRCS    := $(sort $(wildcard core/*.cpp))
 CORE_OBJS    := $(patsubst %.cpp,$(OBJ)/%.cpp.o,$(CORE_SRCS))
-CORE_CFLAGS  := $(call pkgcflags,eigen3 urdfdom ccd yaml-0.1)
+CORE_CFLAGS  := $(call pkgcflags,eigen3 urdfdom ccd yaml-0.1) -DEIGEN_RUNTIME_NO_MALLOC
 # What a program linking libcontactd_core.a needs after it.
 CORE_LDLIBS  := $(call pkglibs,urdfdom ccd yaml-0.1) -lstdc++ -lm
 

@@ -1,0 +1,274 @@
+/*
+ * tests/unit/core/test_dynamics.cpp - the O(n̄) dynamics against independent
+ * references (tests/unit/core/naive_model.hpp): M from a Jacobian sum of
+ * every body, g from the gradient of the potential energy, C from Christoffel
+ * symbols of finite-difference derivatives of M, and the sensors' p and n̄
+ * from a literal augmented model with six virtual 1-DOF joints per sensor.
+ */
+#include <cmath>
+#include <cstdio>
+#include <random>
+#include <vector>
+
+#include "core/contactd_core.h"
+#include "tests/unit/core/naive_model.hpp"
+
+#include <check.h>
+
+static const char *RIG = "config/rig.yaml";
+
+namespace {
+
+struct Fixture {
+    cd_model *m = nullptr;
+    cd_ws *ws = nullptr;
+    naive::Model ref;
+    int n = 0, nbar = 0;
+};
+
+Fixture load_rig()
+{
+    Fixture f;
+    char err[1024];
+    int rc = cd_model_load(RIG, &f.m, err, sizeof err);
+    ck_assert_msg(rc == 0, "load: %s", err);
+    f.ws = cd_ws_new(f.m);
+    ck_assert_ptr_nonnull(f.ws);
+    f.n = cd_model_joint_count(f.m);
+    f.nbar = cd_model_coord_count(f.m);
+    std::vector<std::string> joints, sensors;
+    for (int j = 0; j < f.n; j++)
+        joints.push_back(cd_model_joint_name(f.m, j));
+    for (int s = 0; s < cd_model_sensor_count(f.m); s++)
+        sensors.push_back(cd_model_sensor_joint(f.m, s));
+    // The locked values are those the rig's YAML states, typed in here again.
+    std::map<std::string, double> locked{{"panda_finger_joint1", 0.02}, {"panda_finger_joint2", 0.02}};
+    std::string why;
+    ck_assert_msg(naive::build("config/rig.urdf", joints, locked, sensors, f.ref, why), "%s", why.c_str());
+    ck_assert_int_eq(f.ref.nq, f.nbar);
+    return f;
+}
+
+void release(Fixture &f)
+{
+    cd_ws_free(f.ws);
+    cd_model_free(f.m);
+}
+
+// Random configurations within the Panda's joint ranges, and velocities.
+void random_state(std::mt19937 &rng, int n, std::vector<double> &q, std::vector<double> &qd)
+{
+    static const double lo[7] = {-2.8, -1.7, -2.8, -3.0, -2.8, 0.0, -2.8};
+    static const double hi[7] = {2.8, 1.7, 2.8, -0.1, 2.8, 3.7, 2.8};
+    std::uniform_real_distribution<double> u(0, 1), v(-2, 2);
+    q.resize(n);
+    qd.resize(n);
+    for (int j = 0; j < n; j++) {
+        q[j] = lo[j % 7] + (hi[j % 7] - lo[j % 7]) * u(rng);
+        qd[j] = v(rng);
+    }
+}
+
+} // namespace
+
+/* M from composite rigid bodies (core) vs the Jacobian sum (naive); p = M qd. */
+START_TEST(t_mass_matrix_and_momentum)
+{
+    Fixture f = load_rig();
+    std::mt19937 rng(1);
+    double worst_M = 0, worst_p = 0;
+    for (int trial = 0; trial < 20; trial++) {
+        std::vector<double> q, qd;
+        random_state(rng, f.n, q, qd);
+        std::vector<double> M(f.n * f.n), pbar(f.nbar);
+        ck_assert_int_eq(cd_mass_matrix(f.m, f.ws, q.data(), M.data()), 0);
+        ck_assert_int_eq(cd_momentum(f.m, f.ws, q.data(), qd.data(), pbar.data()), 0);
+        naive::VecX qb = naive::VecX::Zero(f.nbar);
+        for (int j = 0; j < f.n; j++)
+            qb[j] = q[j];
+        naive::MatX Mr = f.ref.mass_matrix(qb);
+        for (int i = 0; i < f.n; i++) {
+            double pi = 0;
+            for (int j = 0; j < f.n; j++) {
+                worst_M = std::max(worst_M, std::fabs(M[i * f.n + j] - Mr(i, j)));
+                pi += M[i * f.n + j] * qd[j];
+            }
+            worst_p = std::max(worst_p, std::fabs(pbar[i] - pi));
+        }
+    }
+    printf("M (CRBA) vs Jacobian sum: max |dM| %.2e; p (O(n)) vs M qd: max |dp| %.2e\n", worst_M, worst_p);
+    ck_assert_msg(worst_M < 1e-12, "M differs by %g", worst_M);
+    ck_assert_msg(worst_p < 1e-12, "p differs by %g", worst_p);
+    release(f);
+}
+END_TEST
+
+/* n = g − Cᵀqd for the real joints: g from the potential, C from Christoffel
+ * symbols; also the dense Coriolis matrix of the core. */
+START_TEST(t_n_vs_christoffel)
+{
+    Fixture f = load_rig();
+    std::mt19937 rng(2);
+    double worst_n = 0, worst_g = 0, worst_ct = 0, worst_cq = 0;
+    for (int trial = 0; trial < 5; trial++) {
+        std::vector<double> q, qd;
+        random_state(rng, f.n, q, qd);
+        naive::VecX qb = naive::VecX::Zero(f.nbar), qdb = naive::VecX::Zero(f.nbar);
+        for (int j = 0; j < f.n; j++) {
+            qb[j] = q[j];
+            qdb[j] = qd[j];
+        }
+        naive::VecX gr = f.ref.gravity_fd(qb);
+        naive::MatX Cr = f.ref.coriolis(qb, qdb);
+        naive::VecX nr = gr - Cr.transpose() * qdb;
+        std::vector<double> nbar(f.nbar), g(f.n), ctq(f.n), C(f.n * f.n);
+        ck_assert_int_eq(cd_nbar(f.m, f.ws, q.data(), qd.data(), nbar.data()), 0);
+        ck_assert_int_eq(cd_gravity(f.m, f.ws, q.data(), g.data()), 0);
+        ck_assert_int_eq(cd_coriolis_transpose_qd(f.m, f.ws, q.data(), qd.data(), ctq.data()), 0);
+        ck_assert_int_eq(cd_coriolis_matrix(f.m, f.ws, q.data(), qd.data(), C.data()), 0);
+        for (int i = 0; i < f.n; i++) {
+            double cq = 0, cqr = 0;
+            for (int j = 0; j < f.n; j++) {
+                cq += C[i * f.n + j] * qd[j];
+                cqr += Cr(i, j) * qd[j];
+            }
+            worst_n = std::max(worst_n, std::fabs(nbar[i] - nr[i]));
+            worst_g = std::max(worst_g, std::fabs(g[i] - gr[i]));
+            worst_ct = std::max(worst_ct, std::fabs(ctq[i] - (Cr.transpose() * qdb)[i]));
+            worst_cq = std::max(worst_cq, std::fabs(cq - cqr));
+        }
+    }
+    printf("joints: |n - (g - C'qd)| %.2e, |g| %.2e, dense |C'qd| %.2e, |C qd| %.2e (vs Christoffel, FD)\n",
+           worst_n, worst_g, worst_ct, worst_cq);
+    // Finite differences of M with h = 1e-6: truncation ~1e-12 · |M'''|,
+    // rounding ~1e-16/1e-6; 1e-7 N·m is far below any physical effect.
+    ck_assert_msg(worst_n < 1e-7, "n differs by %g", worst_n);
+    ck_assert_msg(worst_g < 1e-7, "g differs by %g", worst_g);
+    ck_assert_msg(worst_ct < 1e-7, "dense C'qd differs by %g", worst_ct);
+    ck_assert_msg(worst_cq < 1e-7, "dense C qd differs by %g", worst_cq);
+    release(f);
+}
+END_TEST
+
+/* Ṁ − 2C is skew-symmetric for the core's dense C; Ṁ by central differences
+ * of the core's M along qd. */
+START_TEST(t_mdot_minus_2c_skew)
+{
+    Fixture f = load_rig();
+    std::mt19937 rng(3);
+    double worst = 0, scale = 0;
+    for (int trial = 0; trial < 10; trial++) {
+        std::vector<double> q, qd;
+        random_state(rng, f.n, q, qd);
+        const double h = 1e-6;
+        std::vector<double> qa(q), qb(q), Ma(f.n * f.n), Mb(f.n * f.n), C(f.n * f.n);
+        for (int j = 0; j < f.n; j++) {
+            qa[j] += h * qd[j];
+            qb[j] -= h * qd[j];
+        }
+        cd_mass_matrix(f.m, f.ws, qa.data(), Ma.data());
+        cd_mass_matrix(f.m, f.ws, qb.data(), Mb.data());
+        cd_coriolis_matrix(f.m, f.ws, q.data(), qd.data(), C.data());
+        for (int i = 0; i < f.n; i++)
+            for (int j = 0; j < f.n; j++) {
+                double Nij = (Ma[i * f.n + j] - Mb[i * f.n + j]) / (2 * h) - 2 * C[i * f.n + j];
+                double Nji = (Ma[j * f.n + i] - Mb[j * f.n + i]) / (2 * h) - 2 * C[j * f.n + i];
+                worst = std::max(worst, std::fabs(Nij + Nji));
+                scale = std::max(scale, std::fabs(Nij));
+            }
+    }
+    printf("Mdot - 2C: max |N + N'| %.2e (max |N| %.2e)\n", worst, scale);
+    ck_assert_msg(scale > 1e-3, "test is vacuous: N is zero");
+    ck_assert_msg(worst < 1e-7, "Mdot - 2C not skew: %g", worst);
+    release(f);
+}
+END_TEST
+
+/* Sensor coordinates: p and n̄ of the virtual joints against the literal
+ * augmented model (virtual coordinates at 0 with zero velocity). */
+START_TEST(t_sensor_coordinates_vs_augmented_model)
+{
+    Fixture f = load_rig();
+    std::mt19937 rng(4);
+    double worst_p = 0, worst_n = 0, mag_n = 0;
+    for (int trial = 0; trial < 4; trial++) {
+        std::vector<double> q, qd;
+        random_state(rng, f.n, q, qd);
+        naive::VecX qb = naive::VecX::Zero(f.nbar), qdb = naive::VecX::Zero(f.nbar);
+        for (int j = 0; j < f.n; j++) {
+            qb[j] = q[j];
+            qdb[j] = qd[j];
+        }
+        naive::MatX Ma = f.ref.mass_matrix(qb);
+        naive::VecX pr = Ma * qdb;
+        naive::VecX nr = f.ref.gravity_fd(qb) - f.ref.coriolis(qb, qdb).transpose() * qdb;
+        std::vector<double> pbar(f.nbar), nbar(f.nbar);
+        cd_momentum(f.m, f.ws, q.data(), qd.data(), pbar.data());
+        cd_nbar(f.m, f.ws, q.data(), qd.data(), nbar.data());
+        for (int i = 0; i < f.nbar; i++) {
+            worst_p = std::max(worst_p, std::fabs(pbar[i] - pr[i]));
+            worst_n = std::max(worst_n, std::fabs(nbar[i] - nr[i]));
+            if (i >= f.n)
+                mag_n = std::max(mag_n, std::fabs(nr[i]));
+        }
+    }
+    printf("augmented model (25 coordinates): max |dp| %.2e, max |dn| %.2e (max sensor |n| %.1f)\n", worst_p,
+           worst_n, mag_n);
+    ck_assert_msg(worst_p < 1e-12, "p differs by %g", worst_p);
+    ck_assert_msg(worst_n < 1e-6, "n differs by %g", worst_n);
+    release(f);
+}
+END_TEST
+
+/* At rest, the base sensor carries the weight of everything above it:
+ * n_s = [0, 0, m g, moments], m = total mass, +z in the base sensor frame
+ * (which is parallel to the base frame). */
+START_TEST(t_base_sensor_weight_at_rest)
+{
+    Fixture f = load_rig();
+    double q[7] = {0.3, -0.5, 0.2, -2.0, 0.4, 1.6, -0.7}, qd[7] = {};
+    std::vector<double> nbar(f.nbar);
+    cd_nbar(f.m, f.ws, q, qd, nbar.data());
+    int c = cd_model_sensor_coord(f.m, 0);
+    ck_assert_str_eq(cd_model_sensor_name(f.m, 0), "base_ft");
+    // Masses of the rig's links summed from the URDF text's values here.
+    double arm = 0.629769 + 4.970684 + 0.646926 + 3.228604 + 3.587895 + 1.225946 + 1.666555 + 0.735522;
+    double mass = arm + 0.73 + 2 * 0.015 + 0.35 + 0.15;
+    ck_assert_double_eq_tol(cd_model_total_mass(f.m), mass, 1e-12);
+    ck_assert_double_eq_tol(nbar[c + 0], 0.0, 1e-9);
+    ck_assert_double_eq_tol(nbar[c + 1], 0.0, 1e-9);
+    ck_assert_double_eq_tol(nbar[c + 2], mass * 9.81, 1e-9);
+    // Moment about the sensor origin = r_com × (m g up): check against the
+    // centre of mass from the naive model's poses.
+    naive::VecX qb = naive::VecX::Zero(f.nbar);
+    for (int j = 0; j < 7; j++)
+        qb[j] = q[j];
+    auto W = f.ref.poses(qb);
+    naive::Vec3 mc = naive::Vec3::Zero();
+    for (size_t i = 0; i < f.ref.bodies.size(); i++)
+        if (f.ref.bodies[i].mass > 0)
+            mc += f.ref.bodies[i].mass *
+                  (W[i].topLeftCorner<3, 3>() * f.ref.bodies[i].com + W[i].topRightCorner<3, 1>());
+    naive::Vec3 r = mc / mass - naive::Vec3(0, 0, 0.04);   // sensor plane 0.04 m above the mount
+    naive::Vec3 mom = r.cross(naive::Vec3(0, 0, mass * 9.81));
+    for (int i = 0; i < 3; i++)
+        ck_assert_double_eq_tol(nbar[c + 3 + i], mom[i], 1e-9);
+    printf("base sensor at rest: n_f = [%.3g, %.3g, %.6f] N (m g = %.6f N)\n", nbar[c], nbar[c + 1], nbar[c + 2],
+           mass * 9.81);
+    release(f);
+}
+END_TEST
+
+extern "C" Suite *suite_dynamics(void)
+{
+    Suite *s = suite_create("dynamics");
+    TCase *tc = tcase_create("reference");
+    tcase_set_timeout(tc, 60);
+    tcase_add_test(tc, t_mass_matrix_and_momentum);
+    tcase_add_test(tc, t_n_vs_christoffel);
+    tcase_add_test(tc, t_mdot_minus_2c_skew);
+    tcase_add_test(tc, t_sensor_coordinates_vs_augmented_model);
+    tcase_add_test(tc, t_base_sensor_weight_at_rest);
+    suite_add_tcase(s, tc);
+    return s;
+}
