@@ -1,0 +1,790 @@
+/* contactd drivers: joint modules, 6-axis F/T sensors, 1-axis torque sensors.
+ * Set-up (cd_devset_init) allocates; the feed/update/read path does not. */
+#include "drivers/devices.h"
+
+#include <errno.h>
+#include <math.h>
+#include <stdarg.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#define MSG_MAX_SUBS 16
+
+typedef struct sigref {
+	int32_t  msg;      /* index into db->messages, -1 = unused */
+	uint32_t sig;      /* index within the message */
+	double   si;       /* SI factor from the unit */
+	int64_t  max_age;
+} sigref;
+
+typedef struct sub {
+	char     kind;     /* 'j', 'f', 't' */
+	uint16_t dev;
+} sub;
+
+typedef struct msgslot {
+	int32_t  seq_sig;      /* counter signal index within the message, -1 none */
+	uint8_t  seq_bits;
+	bool     have_seq;
+	uint64_t last_seq;
+	uint64_t cur_seq;      /* counter of the frame being fed */
+	uint64_t gaps, repeats;
+	uint16_t n_subs;
+	sub      subs[MSG_MAX_SUBS];
+} msgslot;
+
+typedef struct joint {
+	char            name[CD_DEV_NAME_MAX];
+	sigref          r[3];       /* pos, vel, tau */
+	cd_value        v[3];
+	uint8_t         stale;
+	int32_t         seq_msg;    /* message whose counter this joint reports, -1 none */
+	cd_dev_stats    st;
+} joint;
+
+typedef struct ft_part {
+	int32_t  msg;
+	uint8_t  gauges;        /* bit k: gauge k comes in this message */
+} ft_part;
+
+typedef struct ft {
+	char         name[CD_DEV_NAME_MAX];
+	sigref       g[6];
+	ft_part      part[CD_FT_MAX_PARTS];
+	unsigned     n_parts;
+	double       C[6][6], zero[6], bias[6];
+	int64_t      max_age;
+	/* pairing */
+	uint8_t      have;          /* bit p: part p received for pending_seq */
+	uint64_t     pending_seq;
+	double       pg[6];
+	int64_t      pt;
+	/* output */
+	cd_ft_sample out;
+	/* tare */
+	unsigned     tare_n, tare_k;
+	double       tare_sum[6];
+	cd_dev_stats st;
+} ft;
+
+typedef struct torque {
+	char         name[CD_DEV_NAME_MAX];
+	sigref       r;
+	double       scale, bias;
+	int32_t      seq_msg;
+	cd_torque_sample out;
+	cd_dev_stats st;
+} torque;
+
+struct cd_devset {
+	const cd_dbc   *db;
+	double         *val;     /* per DBC signal (global index) */
+	uint8_t        *vst;
+	msgslot        *ms;      /* per DBC message */
+	joint           j[CD_MAX_JOINTS];
+	ft              f[CD_MAX_FT];
+	torque          t[CD_MAX_TORQUE];
+	unsigned        nj, nf, nt;
+	cd_devset_stats st;
+};
+
+/* ---------------------------------------------------------------- units */
+
+typedef struct unit_entry {
+	const char *u;
+	char        q;
+	double      f;
+} unit_entry;
+
+static const unit_entry units[] = {
+	{"rad", 'a', 1.0},          {"deg", 'a', M_PI / 180.0},    {"mrad", 'a', 1e-3},
+	{"urad", 'a', 1e-6},        {"rad/s", 'v', 1.0},           {"deg/s", 'v', M_PI / 180.0},
+	{"rpm", 'v', 2.0 * M_PI / 60.0}, {"mrad/s", 'v', 1e-3},   {"Nm", 't', 1.0},
+	{"N.m", 't', 1.0},          {"N*m", 't', 1.0},             {"N m", 't', 1.0},
+	{"mNm", 't', 1e-3},         {"N", 'f', 1.0},               {"mN", 'f', 1e-3},
+	{"kN", 'f', 1e3},
+};
+
+double cd_unit_si(const char *unit, char quantity)
+{
+	if (quantity == 'g')
+		return 1.0;
+	for (size_t k = 0; k < sizeof units / sizeof units[0]; k++)
+		if (units[k].q == quantity && strcmp(units[k].u, unit) == 0)
+			return units[k].f;
+	return 0.0;
+}
+
+static const char *quantity_units(char q)
+{
+	switch (q) {
+	case 'a': return "rad, deg, mrad, urad";
+	case 'v': return "rad/s, deg/s, rpm, mrad/s";
+	case 't': return "Nm, N.m, N*m, N m, mNm";
+	case 'f': return "N, mN, kN";
+	default:  return "any";
+	}
+}
+
+/* ---------------------------------------------------------------- set-up */
+
+static int cfgerr(char *err, size_t errsz, const char *fmt, ...)
+{
+	if (errsz) {
+		va_list ap;
+		va_start(ap, fmt);
+		vsnprintf(err, errsz, fmt, ap);
+		va_end(ap);
+	}
+	return -EINVAL;
+}
+
+static int resolve(cd_devset *ds, const cd_sig_cfg *c, char q, bool need_age, const char *dev,
+                   const char *field, sigref *r, char *err, size_t errsz)
+{
+	r->msg = -1;
+	if (c->message[0] == '\0')
+		return 0;
+	const cd_dbc_message *m = cd_dbc_find_message(ds->db, c->message);
+	if (!m)
+		return cfgerr(err, errsz, "%s: %s: message '%s' not in %s", dev, field, c->message,
+		              ds->db->source);
+	const cd_dbc_signal *s = cd_dbc_find_signal(ds->db, m, c->signal);
+	if (!s)
+		return cfgerr(err, errsz, "%s: %s: signal '%s' not in message '%s'", dev, field, c->signal,
+		              c->message);
+	if (q == 'c') {
+		if (s->val_type != CD_VAL_INT || s->mux != CD_MUX_NONE)
+			return cfgerr(err, errsz, "%s: %s: counter '%s' must be a plain integer signal", dev,
+			              field, c->signal);
+		r->si = 1.0;
+	} else {
+		r->si = cd_unit_si(s->unit, q);
+		if (r->si == 0.0)
+			return cfgerr(err, errsz, "%s: %s: signal '%s' has unit '%s', expected one of: %s", dev,
+			              field, c->signal, s->unit, quantity_units(q));
+	}
+	if (need_age && c->max_age_ns <= 0)
+		return cfgerr(err, errsz, "%s: %s: max age must be > 0 ns, got %lld", dev, field,
+		              (long long)c->max_age_ns);
+	r->msg = (int32_t)(m - ds->db->messages);
+	r->sig = (uint32_t)(s - cd_dbc_signals(ds->db, m));
+	r->max_age = c->max_age_ns;
+	return 0;
+}
+
+static int subscribe(cd_devset *ds, int32_t msg, char kind, unsigned dev, const char *name, char *err,
+                     size_t errsz)
+{
+	if (msg < 0)
+		return 0;
+	msgslot *m = &ds->ms[msg];
+	for (unsigned k = 0; k < m->n_subs; k++)
+		if (m->subs[k].kind == kind && m->subs[k].dev == dev)
+			return 0;
+	if (m->n_subs >= MSG_MAX_SUBS)
+		return cfgerr(err, errsz, "%s: message '%s' already feeds %d devices", name,
+		              ds->db->messages[msg].name, MSG_MAX_SUBS);
+	m->subs[m->n_subs].kind = kind;
+	m->subs[m->n_subs].dev = (uint16_t)dev;
+	m->n_subs++;
+	return 0;
+}
+
+/* Registers a counter signal for its message; all users must agree. */
+static int set_counter(cd_devset *ds, const sigref *r, const char *dev, char *err, size_t errsz)
+{
+	msgslot *m = &ds->ms[r->msg];
+	if (m->seq_sig >= 0 && (uint32_t)m->seq_sig != r->sig)
+		return cfgerr(err, errsz, "%s: message '%s' already has counter '%s'", dev,
+		              ds->db->messages[r->msg].name,
+		              cd_dbc_signals(ds->db, &ds->db->messages[r->msg])[m->seq_sig].name);
+	m->seq_sig = (int32_t)r->sig;
+	m->seq_bits = cd_dbc_signals(ds->db, &ds->db->messages[r->msg])[r->sig].length;
+	return 0;
+}
+
+static bool name_taken(const cd_devset *ds, const char *n)
+{
+	for (unsigned k = 0; k < ds->nj; k++)
+		if (strcmp(ds->j[k].name, n) == 0)
+			return true;
+	for (unsigned k = 0; k < ds->nf; k++)
+		if (strcmp(ds->f[k].name, n) == 0)
+			return true;
+	for (unsigned k = 0; k < ds->nt; k++)
+		if (strcmp(ds->t[k].name, n) == 0)
+			return true;
+	return false;
+}
+
+static int check_name(const cd_devset *ds, const char *n, const char *kind, unsigned i, char *err,
+                      size_t errsz)
+{
+	size_t l = strnlen(n, CD_DEV_NAME_MAX);
+	if (l == 0)
+		return cfgerr(err, errsz, "%s %u: empty name", kind, i);
+	if (l >= CD_DEV_NAME_MAX)
+		return cfgerr(err, errsz, "%s %u: name longer than %d characters", kind, i, CD_DEV_NAME_MAX - 1);
+	if (name_taken(ds, n))
+		return cfgerr(err, errsz, "%s: device name used twice", n);
+	return 0;
+}
+
+/* Determinant of a 6x6 matrix by Gaussian elimination with partial pivoting. */
+static double det6(const double a[6][6])
+{
+	double m[6][6];
+	memcpy(m, a, sizeof m);
+	double det = 1.0;
+	for (int c = 0; c < 6; c++) {
+		int piv = c;
+		for (int r = c + 1; r < 6; r++)
+			if (fabs(m[r][c]) > fabs(m[piv][c]))
+				piv = r;
+		if (m[piv][c] == 0.0)
+			return 0.0;
+		if (piv != c) {
+			for (int k = 0; k < 6; k++) {
+				double t = m[c][k];
+				m[c][k] = m[piv][k];
+				m[piv][k] = t;
+			}
+			det = -det;
+		}
+		det *= m[c][c];
+		for (int r = c + 1; r < 6; r++) {
+			double f = m[r][c] / m[c][c];
+			for (int k = c; k < 6; k++)
+				m[r][k] -= f * m[c][k];
+		}
+	}
+	return det;
+}
+
+static int check_calib(const cd_ft_config *c, char *err, size_t errsz)
+{
+	double mx = 0.0;
+	for (int r = 0; r < 6; r++) {
+		double rowmax = 0.0;
+		for (int k = 0; k < 6; k++) {
+			if (!isfinite(c->calib[r][k]))
+				return cfgerr(err, errsz, "%s: calibration[%d][%d] is not finite", c->name, r, k);
+			if (fabs(c->calib[r][k]) > rowmax)
+				rowmax = fabs(c->calib[r][k]);
+		}
+		if (rowmax == 0.0)
+			return cfgerr(err, errsz, "%s: calibration row %d is all zero", c->name, r);
+		if (rowmax > mx)
+			mx = rowmax;
+	}
+	for (int k = 0; k < 6; k++)
+		if (!isfinite(c->zero[k]) || !isfinite(c->bias[k]))
+			return cfgerr(err, errsz, "%s: zero[%d]/bias[%d] is not finite", c->name, k, k);
+	double d = det6(c->calib);
+	if (!(fabs(d) > 1e-12 * pow(mx, 6)))
+		return cfgerr(err, errsz, "%s: calibration matrix is singular (det %g)", c->name, d);
+	return 0;
+}
+
+int cd_devset_init(cd_devset **out, const cd_dbc *db, const cd_joint_config *joints, unsigned n_joints,
+                   const cd_ft_config *fts, unsigned n_fts, const cd_torque_config *torques,
+                   unsigned n_torques, char *err, size_t errsz)
+{
+	int rc;
+	char field[32];
+	*out = NULL;
+	if (errsz)
+		err[0] = '\0';
+	if (n_joints > CD_MAX_JOINTS || n_fts > CD_MAX_FT || n_torques > CD_MAX_TORQUE)
+		return cfgerr(err, errsz, "too many devices (at most %d joints, %d F/T, %d torque sensors)",
+		              CD_MAX_JOINTS, CD_MAX_FT, CD_MAX_TORQUE);
+	cd_devset *ds = calloc(1, sizeof *ds);
+	if (!ds)
+		return -ENOMEM;
+	ds->db = db;
+	ds->val = calloc(db->n_signals ? db->n_signals : 1, sizeof *ds->val);
+	ds->vst = calloc(db->n_signals ? db->n_signals : 1, sizeof *ds->vst);
+	ds->ms = calloc(db->n_messages ? db->n_messages : 1, sizeof *ds->ms);
+	if (!ds->val || !ds->vst || !ds->ms) {
+		rc = -ENOMEM;
+		goto fail;
+	}
+	for (uint32_t k = 0; k < db->n_messages; k++)
+		ds->ms[k].seq_sig = -1;
+
+	static const char *jf[3] = {"pos", "vel", "tau"};
+	static const char jq[3] = {'a', 'v', 't'};
+	for (unsigned i = 0; i < n_joints; i++) {
+		const cd_joint_config *c = &joints[i];
+		joint *J = &ds->j[i];
+		if ((rc = check_name(ds, c->name, "joint", i, err, errsz)))
+			goto fail;
+		const cd_sig_cfg *sc[3] = {&c->pos, &c->vel, &c->tau};
+		for (int k = 0; k < 3; k++) {
+			if (k < 2 && sc[k]->message[0] == '\0') {
+				rc = cfgerr(err, errsz, "%s: %s: signal required", c->name, jf[k]);
+				goto fail;
+			}
+			if ((rc = resolve(ds, sc[k], jq[k], true, c->name, jf[k], &J->r[k], err, errsz)))
+				goto fail;
+			if ((rc = subscribe(ds, J->r[k].msg, 'j', i, c->name, err, errsz)))
+				goto fail;
+		}
+		sigref sq;
+		if ((rc = resolve(ds, &c->seq, 'c', false, c->name, "seq", &sq, err, errsz)))
+			goto fail;
+		J->seq_msg = sq.msg;
+		if (sq.msg >= 0 && (rc = set_counter(ds, &sq, c->name, err, errsz)))
+			goto fail;
+		J->stale = 7;
+		memcpy(J->name, c->name, strlen(c->name) + 1);
+		ds->nj++;
+	}
+
+	for (unsigned i = 0; i < n_fts; i++) {
+		const cd_ft_config *c = &fts[i];
+		ft *F = &ds->f[i];
+		if ((rc = check_name(ds, c->name, "ft", i, err, errsz)))
+			goto fail;
+		if ((rc = check_calib(c, err, errsz)))
+			goto fail;
+		F->max_age = INT64_MAX;
+		for (int k = 0; k < 6; k++) {
+			snprintf(field, sizeof field, "gauge[%d]", k);
+			if (c->gauge[k].message[0] == '\0') {
+				rc = cfgerr(err, errsz, "%s: %s: signal required", c->name, field);
+				goto fail;
+			}
+			if ((rc = resolve(ds, &c->gauge[k], 'g', true, c->name, field, &F->g[k], err, errsz)))
+				goto fail;
+			if (F->g[k].max_age < F->max_age)
+				F->max_age = F->g[k].max_age;
+			unsigned p;
+			for (p = 0; p < F->n_parts; p++)
+				if (F->part[p].msg == F->g[k].msg)
+					break;
+			if (p == F->n_parts) {
+				F->part[p].msg = F->g[k].msg;
+				F->n_parts++;
+			}
+			F->part[p].gauges |= (uint8_t)(1u << k);
+			if ((rc = subscribe(ds, F->g[k].msg, 'f', i, c->name, err, errsz)))
+				goto fail;
+		}
+		/* Counters: one per part when the gauges span several messages. */
+		bool has_seq[CD_FT_MAX_PARTS] = {false};
+		for (int k = 0; k < CD_FT_MAX_PARTS; k++) {
+			sigref sq;
+			snprintf(field, sizeof field, "seq[%d]", k);
+			if ((rc = resolve(ds, &c->seq[k], 'c', false, c->name, field, &sq, err, errsz)))
+				goto fail;
+			if (sq.msg < 0)
+				continue;
+			unsigned p;
+			for (p = 0; p < F->n_parts; p++)
+				if (F->part[p].msg == sq.msg)
+					break;
+			if (p == F->n_parts) {
+				rc = cfgerr(err, errsz, "%s: %s: message '%s' carries none of its gauges", c->name,
+				            field, c->seq[k].message);
+				goto fail;
+			}
+			if (has_seq[p]) {
+				rc = cfgerr(err, errsz, "%s: %s: second counter for message '%s'", c->name, field,
+				            c->seq[k].message);
+				goto fail;
+			}
+			has_seq[p] = true;
+			if ((rc = set_counter(ds, &sq, c->name, err, errsz)))
+				goto fail;
+		}
+		if (F->n_parts > 1)
+			for (unsigned p = 0; p < F->n_parts; p++)
+				if (!has_seq[p]) {
+					rc = cfgerr(err, errsz,
+					            "%s: gauges span %u messages, so message '%s' needs a seq counter",
+					            c->name, F->n_parts, db->messages[F->part[p].msg].name);
+					goto fail;
+				}
+		memcpy(F->C, c->calib, sizeof F->C);
+		memcpy(F->zero, c->zero, sizeof F->zero);
+		memcpy(F->bias, c->bias, sizeof F->bias);
+		F->out.stale = true;
+		memcpy(F->name, c->name, strlen(c->name) + 1);
+		ds->nf++;
+	}
+
+	for (unsigned i = 0; i < n_torques; i++) {
+		const cd_torque_config *c = &torques[i];
+		torque *T = &ds->t[i];
+		if ((rc = check_name(ds, c->name, "torque", i, err, errsz)))
+			goto fail;
+		if (c->tau.message[0] == '\0') {
+			rc = cfgerr(err, errsz, "%s: tau: signal required", c->name);
+			goto fail;
+		}
+		if ((rc = resolve(ds, &c->tau, 't', true, c->name, "tau", &T->r, err, errsz)))
+			goto fail;
+		if ((rc = subscribe(ds, T->r.msg, 't', i, c->name, err, errsz)))
+			goto fail;
+		sigref sq;
+		if ((rc = resolve(ds, &c->seq, 'c', false, c->name, "seq", &sq, err, errsz)))
+			goto fail;
+		T->seq_msg = sq.msg;
+		if (sq.msg >= 0 && (rc = set_counter(ds, &sq, c->name, err, errsz)))
+			goto fail;
+		if (!isfinite(c->scale) || !isfinite(c->bias)) {
+			rc = cfgerr(err, errsz, "%s: scale/bias must be finite", c->name);
+			goto fail;
+		}
+		T->scale = c->scale == 0.0 ? 1.0 : c->scale;
+		T->bias = c->bias;
+		T->out.stale = true;
+		memcpy(T->name, c->name, strlen(c->name) + 1);
+		ds->nt++;
+	}
+	*out = ds;
+	return 0;
+fail:
+	cd_devset_free(ds);
+	return rc;
+}
+
+void cd_devset_free(cd_devset *ds)
+{
+	if (!ds)
+		return;
+	free(ds->val);
+	free(ds->vst);
+	free(ds->ms);
+	free(ds);
+}
+
+/* ------------------------------------------------------------- RT path */
+
+static void feed_joint(cd_devset *ds, joint *J, int32_t msg, int64_t t, uint32_t first)
+{
+	for (int k = 0; k < 3; k++) {
+		if (J->r[k].msg != msg)
+			continue;
+		uint32_t gi = first + J->r[k].sig;
+		uint8_t st = ds->vst[gi];
+		if (!(st & CD_SIG_PRESENT))
+			continue;
+		if (st & CD_SIG_OUT_RANGE) {
+			J->st.out_of_range++;
+			continue;
+		}
+		double v = ds->val[gi] * J->r[k].si;
+		if (!isfinite(v)) {
+			J->st.non_finite++;
+			continue;
+		}
+		J->v[k].v = v;
+		J->v[k].t_ns = t;
+		if (k == 0)
+			J->st.samples++;
+	}
+}
+
+static void ft_complete(ft *F, const double g[6], int64_t t, uint64_t seq)
+{
+	double gz[6], w[6];
+	for (int k = 0; k < 6; k++)
+		gz[k] = g[k] - F->zero[k];
+	for (int r = 0; r < 6; r++) {
+		double a = 0.0;
+		for (int k = 0; k < 6; k++)
+			a += F->C[r][k] * gz[k];
+		w[r] = a;
+	}
+	for (int r = 0; r < 6; r++)
+		if (!isfinite(w[r])) {
+			F->st.non_finite++;
+			return;
+		}
+	if (F->tare_n) {
+		for (int r = 0; r < 6; r++)
+			F->tare_sum[r] += w[r];
+		if (++F->tare_k >= F->tare_n) {
+			for (int r = 0; r < 6; r++)
+				F->bias[r] = F->tare_sum[r] / F->tare_k;
+			F->tare_n = F->tare_k = 0;
+		}
+	}
+	for (int r = 0; r < 6; r++) {
+		F->out.w[r] = w[r] - F->bias[r];
+		F->out.g[r] = gz[r];
+	}
+	F->out.t_ns = t;
+	F->out.seq = (uint32_t)seq;
+	F->st.samples++;
+}
+
+static void feed_ft(cd_devset *ds, ft *F, int32_t msg, int64_t t, uint32_t first)
+{
+	unsigned p;
+	for (p = 0; p < F->n_parts; p++)
+		if (F->part[p].msg == msg)
+			break;
+	if (p == F->n_parts)
+		return;
+	uint8_t mask = F->part[p].gauges;
+	double g[6];
+	for (int k = 0; k < 6; k++) {
+		if (!(mask & (1u << k)))
+			continue;
+		uint32_t gi = first + F->g[k].sig;
+		uint8_t st = ds->vst[gi];
+		if (!(st & CD_SIG_PRESENT))
+			return; /* muxed away: this frame does not carry the gauges */
+		if (st & CD_SIG_OUT_RANGE) {
+			F->st.out_of_range++;
+			F->have = 0; /* the set cannot complete */
+			return;
+		}
+		g[k] = ds->val[gi] * F->g[k].si;
+	}
+	const msgslot *m = &ds->ms[msg];
+	uint64_t seq = m->seq_sig >= 0 ? m->cur_seq : 0;
+	if (F->n_parts == 1) {
+		ft_complete(F, g, t, seq);
+		return;
+	}
+	if (F->have && seq != F->pending_seq) {
+		/* Parts of different cycles: drop what was collected, never mix. */
+		F->st.mismatched++;
+		F->have = 0;
+	} else if (F->have & (1u << p)) {
+		/* Same counter twice for one part: the set is ambiguous. */
+		F->st.mismatched++;
+		F->have = 0;
+	}
+	if (!F->have) {
+		F->pending_seq = seq;
+		F->pt = t;
+	}
+	F->have |= (uint8_t)(1u << p);
+	for (int k = 0; k < 6; k++)
+		if (mask & (1u << k))
+			F->pg[k] = g[k];
+	if (t > F->pt)
+		F->pt = t;
+	if (F->have == (uint8_t)((1u << F->n_parts) - 1)) {
+		ft_complete(F, F->pg, F->pt, F->pending_seq);
+		F->have = 0;
+	}
+}
+
+static void feed_torque(cd_devset *ds, torque *T, int64_t t, uint32_t first)
+{
+	uint32_t gi = first + T->r.sig;
+	uint8_t st = ds->vst[gi];
+	if (!(st & CD_SIG_PRESENT))
+		return;
+	if (st & CD_SIG_OUT_RANGE) {
+		T->st.out_of_range++;
+		return;
+	}
+	double v = ds->val[gi] * T->r.si * T->scale - T->bias;
+	if (!isfinite(v)) {
+		T->st.non_finite++;
+		return;
+	}
+	T->out.tau.v = v;
+	T->out.tau.t_ns = t;
+	T->st.samples++;
+}
+
+int cd_devset_feed(cd_devset *ds, const cd_frame *f)
+{
+	ds->st.frames++;
+	if (f->flags & CD_FRAME_ERR) {
+		ds->st.bad_kind++;
+		return -EPROTO;
+	}
+	const cd_dbc_message *m = cd_dbc_find(ds->db, f->id, (f->flags & CD_FRAME_EFF) != 0);
+	if (!m) {
+		ds->st.unknown_id++;
+		return 0;
+	}
+	int32_t mi = (int32_t)(m - ds->db->messages);
+	msgslot *slot = &ds->ms[mi];
+	if (slot->n_subs == 0) {
+		ds->st.unused_id++;
+		return 0;
+	}
+	int n = cd_dbc_decode(m, ds->db, f, ds->val + m->first_signal, ds->vst + m->first_signal, NULL);
+	if (n < 0) {
+		if (n == -EMSGSIZE)
+			ds->st.bad_len++;
+		else
+			ds->st.bad_kind++;
+		return n;
+	}
+	ds->st.used++;
+	if (slot->seq_sig >= 0) {
+		uint64_t raw = 0;
+		cd_signal_raw(&ds->db->signals[m->first_signal + slot->seq_sig], f->data, f->len, &raw);
+		uint64_t mask = slot->seq_bits >= 64 ? ~0ull : ((1ull << slot->seq_bits) - 1);
+		raw &= mask;
+		if (slot->have_seq) {
+			uint64_t d = (raw - slot->last_seq) & mask;
+			if (d == 0)
+				slot->repeats++;
+			else if (d > 1)
+				slot->gaps += d - 1;
+		}
+		slot->have_seq = true;
+		slot->last_seq = raw;
+		slot->cur_seq = raw;
+	}
+	for (unsigned k = 0; k < slot->n_subs; k++) {
+		const sub *s = &slot->subs[k];
+		if (s->kind == 'j')
+			feed_joint(ds, &ds->j[s->dev], mi, f->t_ns, m->first_signal);
+		else if (s->kind == 'f')
+			feed_ft(ds, &ds->f[s->dev], mi, f->t_ns, m->first_signal);
+		else
+			feed_torque(ds, &ds->t[s->dev], f->t_ns, m->first_signal);
+	}
+	return 1;
+}
+
+static bool is_stale(const cd_value *v, int64_t max_age, int64_t now)
+{
+	return v->t_ns == 0 || now - v->t_ns > max_age;
+}
+
+void cd_devset_update(cd_devset *ds, int64_t now_ns)
+{
+	for (unsigned i = 0; i < ds->nj; i++) {
+		joint *J = &ds->j[i];
+		uint8_t s = 0;
+		for (int k = 0; k < 3; k++)
+			if (J->r[k].msg >= 0 && is_stale(&J->v[k], J->r[k].max_age, now_ns))
+				s |= (uint8_t)(1u << k);
+		if (s & ~J->stale)
+			J->st.stale_events++;
+		J->stale = s;
+	}
+	for (unsigned i = 0; i < ds->nf; i++) {
+		ft *F = &ds->f[i];
+		bool s = F->out.t_ns == 0 || now_ns - F->out.t_ns > F->max_age;
+		if (s && !F->out.stale)
+			F->st.stale_events++;
+		F->out.stale = s;
+	}
+	for (unsigned i = 0; i < ds->nt; i++) {
+		torque *T = &ds->t[i];
+		bool s = is_stale(&T->out.tau, T->r.max_age, now_ns);
+		if (s && !T->out.stale)
+			T->st.stale_events++;
+		T->out.stale = s;
+	}
+}
+
+unsigned cd_devset_n_joints(const cd_devset *ds) { return ds->nj; }
+unsigned cd_devset_n_fts(const cd_devset *ds) { return ds->nf; }
+unsigned cd_devset_n_torques(const cd_devset *ds) { return ds->nt; }
+
+int cd_devset_joint(const cd_devset *ds, unsigned i, cd_joint_sample *out)
+{
+	if (i >= ds->nj)
+		return -EINVAL;
+	const joint *J = &ds->j[i];
+	out->q = J->v[0];
+	out->dq = J->v[1];
+	out->tau = J->v[2];
+	out->stale = J->stale;
+	return 0;
+}
+
+int cd_devset_ft(const cd_devset *ds, unsigned i, cd_ft_sample *out)
+{
+	if (i >= ds->nf)
+		return -EINVAL;
+	*out = ds->f[i].out;
+	return 0;
+}
+
+int cd_devset_torque(const cd_devset *ds, unsigned i, cd_torque_sample *out)
+{
+	if (i >= ds->nt)
+		return -EINVAL;
+	*out = ds->t[i].out;
+	return 0;
+}
+
+static void add_seq(const cd_devset *ds, int32_t msg, cd_dev_stats *out)
+{
+	if (msg < 0 || ds->ms[msg].seq_sig < 0)
+		return;
+	out->seq_gaps += ds->ms[msg].gaps;
+	out->seq_repeats += ds->ms[msg].repeats;
+}
+
+int cd_devset_dev_stats(const cd_devset *ds, char kind, unsigned i, cd_dev_stats *out)
+{
+	if (kind == 'j' && i < ds->nj) {
+		*out = ds->j[i].st;
+		add_seq(ds, ds->j[i].seq_msg, out);
+	} else if (kind == 'f' && i < ds->nf) {
+		*out = ds->f[i].st;
+		for (unsigned p = 0; p < ds->f[i].n_parts; p++)
+			add_seq(ds, ds->f[i].part[p].msg, out);
+	} else if (kind == 't' && i < ds->nt) {
+		*out = ds->t[i].st;
+		add_seq(ds, ds->t[i].seq_msg, out);
+	} else {
+		return -EINVAL;
+	}
+	return 0;
+}
+
+void cd_devset_stats_get(const cd_devset *ds, cd_devset_stats *out) { *out = ds->st; }
+
+int cd_devset_find(const cd_devset *ds, char kind, const char *name)
+{
+	if (kind == 'j') {
+		for (unsigned k = 0; k < ds->nj; k++)
+			if (strcmp(ds->j[k].name, name) == 0)
+				return (int)k;
+	} else if (kind == 'f') {
+		for (unsigned k = 0; k < ds->nf; k++)
+			if (strcmp(ds->f[k].name, name) == 0)
+				return (int)k;
+	} else if (kind == 't') {
+		for (unsigned k = 0; k < ds->nt; k++)
+			if (strcmp(ds->t[k].name, name) == 0)
+				return (int)k;
+	}
+	return -1;
+}
+
+int cd_devset_ft_tare(cd_devset *ds, unsigned i, unsigned n)
+{
+	if (i >= ds->nf || n == 0)
+		return -EINVAL;
+	ft *F = &ds->f[i];
+	F->tare_n = n;
+	F->tare_k = 0;
+	for (int r = 0; r < 6; r++)
+		F->tare_sum[r] = 0.0;
+	return 0;
+}
+
+bool cd_devset_ft_taring(const cd_devset *ds, unsigned i)
+{
+	return i < ds->nf && ds->f[i].tare_n != 0;
+}
+
+int cd_devset_ft_bias(const cd_devset *ds, unsigned i, double bias[6])
+{
+	if (i >= ds->nf)
+		return -EINVAL;
+	memcpy(bias, ds->f[i].bias, 6 * sizeof(double));
+	return 0;
+}
