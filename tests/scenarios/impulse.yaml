@@ -1,0 +1,23 @@
+name: impulse
+description: >
+  An impulsive collision during motion: a 10 ms half-sine of 150 N peak on
+  the forearm (panda_link5) while the arm moves; the controller then carries
+  on along its trajectory.
+seed: 16
+duration: 2.0
+rig: ../../config/rig.yaml
+controller: {kp: [600, 600, 600, 600, 250, 150, 50], kd: [50, 50, 50, 50, 20, 15, 8], feedforward: inverse_dynamics}
+perturb: {mass: 0.005, com: 0.001, inertia: 0.01, viscous: 0.01}
+joints: {counts_per_rev: 1048576, vel_resolution: 0.0001, tau_noise: 0.02}
+ft:
+  all: {force_noise: 0.05, moment_noise: 0.005}
+trajectory:
+  - {t: 0.0, q: [-0.5, -0.3, 0.0, -2.0, 0.0, 1.8, 0.8]}
+  - {t: 2.0, q: [0.5, -0.1, 0.0, -1.8, 0.0, 1.8, 0.8]}
+forces:
+  - name: hit_link5
+    link: panda_link5
+    point: [-0.09, 0.0, -0.26]     # forearm cylinder, opposite side to the handle
+    force: [150.0, 0.0, 0.0]
+    frame: link
+    profile: {type: impulse, t0: 1.0, width: 0.01}

@@ -1,0 +1,511 @@
+#include "tests/sim/sim.hpp"
+
+#include <cmath>
+
+namespace sim {
+
+static std::string dir_of(const std::string& f) {
+  size_t s = f.rfind('/');
+  return s == std::string::npos ? std::string(".") : f.substr(0, s);
+}
+
+static std::string resolve(const std::string& base_file, const std::string& p) {
+  if (!p.empty() && p[0] == '/') return p;
+  return dir_of(base_file) + "/" + p;
+}
+
+// ---- rig -------------------------------------------------------------------
+
+Rig Rig::load(const std::string& yaml) {
+  YNode root = YNode::load(yaml);
+  const YNode& m = root.at("model");
+  Rig r;
+  r.yaml = yaml;
+  r.urdf = resolve(yaml, m.at("urdf").str());
+  const YNode& j = m.at("joints");
+  if (j.kind != YNode::Seq || j.items.empty()) j.reject("a non-empty list of joint names");
+  for (auto& i : j.items) r.joints.push_back(i.str());
+  if (const YNode* l = m.get("locked")) {
+    if (l->kind != YNode::Map) l->reject("a mapping joint: value");
+    for (auto& e : l->map) r.locked.emplace_back(e.first, e.second.num());
+  }
+  if (const YNode* g = m.get("gravity")) {
+    auto v = g->nums(3);
+    r.gravity = Vec3(v[0], v[1], v[2]);
+  }
+  if (const YNode* s = m.get("sensors")) {
+    if (s->kind != YNode::Seq) s->reject("a list of sensors");
+    for (auto& e : s->items) {
+      RigSensor rs;
+      rs.name = e.at("name").str();
+      rs.joint = e.at("joint").str();
+      std::string kind = e.at("kind").str();
+      if (kind == "ft6")
+        rs.dim = 6;
+      else if (kind == "torque1") {
+        rs.dim = 1;
+        auto a = e.at("axis").nums(3);
+        rs.axis = Vec3(a[0], a[1], a[2]);
+        if (rs.axis.norm() < 1e-9) e.at("axis").reject("a non-zero axis");
+        rs.axis.normalize();
+      } else
+        e.at("kind").reject("ft6 or torque1");
+      std::string rep = e.str_or("reports", "tool_on_sensor");
+      if (rep == "tool_on_sensor")
+        rs.tool_on_sensor = true;
+      else if (rep == "sensor_on_tool")
+        rs.tool_on_sensor = false;
+      else
+        e.at("reports").reject("tool_on_sensor or sensor_on_tool");
+      if (const YNode* rr = e.get("rotation_rpy")) {
+        auto v = rr->nums(3);
+        rs.R_dev = rpy_matrix(v[0], v[1], v[2]);
+      }
+      r.sensors.push_back(rs);
+    }
+  }
+  return r;
+}
+
+Model Rig::build() const {
+  Model m = Model::load(urdf, joints, locked);
+  m.gravity = gravity;
+  for (auto& s : sensors) m.add_sensor(s.name, s.joint, s.dim, s.axis);
+  return m;
+}
+
+// ---- profiles --------------------------------------------------------------
+
+double Profile::eval(double t) const {
+  switch (type) {
+    case Constant: return t >= t0 ? 1.0 : 0.0;
+    case Step: return (t >= t0 && t < t1) ? 1.0 : 0.0;
+    case Ramp:
+      if (t < t0 || t >= t2) return 0.0;
+      if (t >= t1) return 1.0;
+      return (t - t0) / (t1 - t0);
+    case Sine: return (t >= t0 && t < t1) ? std::sin(2 * M_PI * freq * (t - t0) + phase) : 0.0;
+    case Impulse: return (t >= t0 && t < t0 + width) ? std::sin(M_PI * (t - t0) / width) : 0.0;
+    case Release: return t < t1 ? 1.0 : 0.0;
+  }
+  return 0.0;
+}
+
+Profile Profile::parse(const YNode& n) {
+  n.only({"type", "t0", "t1", "t2", "freq_hz", "phase", "width"});
+  Profile p;
+  std::string t = n.at("type").str();
+  if (t == "constant") p.type = Constant;
+  else if (t == "step") p.type = Step;
+  else if (t == "ramp") p.type = Ramp;
+  else if (t == "sine") p.type = Sine;
+  else if (t == "impulse") p.type = Impulse;
+  else if (t == "release") p.type = Release;
+  else n.at("type").reject("constant, step, ramp, sine, impulse or release");
+  p.t0 = n.num_or("t0", 0.0);
+  p.t1 = n.num_or("t1", 1e30);
+  p.t2 = n.num_or("t2", 1e30);
+  p.freq = n.num_or("freq_hz", 1.0);
+  p.phase = n.num_or("phase", 0.0);
+  p.width = n.num_or("width", 0.005);
+  if (p.type == Ramp && !(p.t1 > p.t0)) n.reject("ramp with t1 > t0");
+  if (p.type == Impulse && !(p.width > 0)) n.at("width").reject("a positive pulse width");
+  if (p.type == Release && !n.has("t1")) n.reject("release with its time t1");
+  return p;
+}
+
+// ---- scenario --------------------------------------------------------------
+
+static VecX vec_or_scalar(const YNode* n, int size, double dflt) {
+  VecX v = VecX::Constant(size, dflt);
+  if (!n) return v;
+  if (n->kind == YNode::Scalar) return VecX::Constant(size, n->num());
+  auto x = n->nums(size);
+  for (int i = 0; i < size; i++) v[i] = x[i];
+  return v;
+}
+
+static void parse_ft(const YNode& n, FtModel& f) {
+  n.only({"rate_hz", "force_noise", "moment_noise", "bias", "drift_per_s"});
+  f.rate_hz = n.num_or("rate_hz", f.rate_hz);
+  f.force_noise = n.num_or("force_noise", f.force_noise);
+  f.moment_noise = n.num_or("moment_noise", f.moment_noise);
+  if (auto b = n.get("bias")) {
+    auto v = b->nums(6);
+    for (int i = 0; i < 6; i++) f.bias[i] = v[i];
+  }
+  if (auto b = n.get("drift_per_s")) {
+    auto v = b->nums(6);
+    for (int i = 0; i < 6; i++) f.drift[i] = v[i];
+  }
+}
+
+static void check_rate(const YNode* n, double rate, double sub) {
+  double r = rate / sub;
+  if (!(sub > 0) || std::fabs(r - std::round(r)) > 1e-9 || sub > rate)
+    n->reject("a rate that divides rate_hz (" + std::to_string(rate) + ")");
+}
+
+Scenario Scenario::load(const std::string& file) {
+  YNode root = YNode::load(file);
+  root.only({"name", "description", "seed", "duration", "rate_hz", "substeps", "rig", "controller",
+             "trajectory", "initial", "perturb", "joints", "ft", "forces", "torques"});
+  Scenario s;
+  s.file = file;
+  s.name = root.str_or("name", file);
+  s.description = root.str_or("description", "");
+  s.seed = (uint64_t)root.at("seed").integer();
+  s.duration = root.at("duration").num();
+  if (!(s.duration > 0)) root.at("duration").reject("a positive duration in s");
+  s.rate_hz = root.num_or("rate_hz", 8000);
+  if (!(s.rate_hz > 0)) root.at("rate_hz").reject("a positive rate");
+  if (auto n = root.get("substeps")) {
+    s.substeps = (int)n->integer();
+    if (s.substeps < 1 || s.substeps > 64) n->reject("1..64");
+  }
+  s.rig = Rig::load(resolve(file, root.at("rig").str()));
+  int n = (int)s.rig.joints.size();
+
+  s.kp = VecX::Constant(n, 400);
+  s.kd = VecX::Constant(n, 40);
+  if (auto c = root.get("controller")) {
+    c->only({"kp", "kd", "feedforward", "feedback"});
+    s.kp = vec_or_scalar(c->get("kp"), n, 400);
+    s.kd = vec_or_scalar(c->get("kd"), n, 40);
+    std::string ff = c->str_or("feedforward", "gravity");
+    if (ff == "inverse_dynamics") s.feedforward = Scenario::FF_INVDYN;
+    else if (ff == "none") s.feedforward = Scenario::FF_NONE;
+    else if (ff != "gravity") c->at("feedforward").reject("gravity, inverse_dynamics or none");
+    std::string fb = c->str_or("feedback", "measured");
+    if (fb == "true") s.measured_feedback = false;
+    else if (fb != "measured") c->at("feedback").reject("measured or true");
+  }
+  const YNode& tr = root.at("trajectory");
+  if (tr.kind != YNode::Seq || tr.items.empty()) tr.reject("a non-empty list of {t, q} waypoints");
+  for (auto& w : tr.items) {
+    w.only({"t", "q"});
+    double t = w.at("t").num();
+    if (!s.wp_t.empty() && !(t > s.wp_t.back())) w.at("t").reject("a time after the previous waypoint's");
+    auto q = w.at("q").nums(n);
+    s.wp_t.push_back(t);
+    s.wp_q.push_back(Eigen::Map<VecX>(q.data(), n));
+  }
+  s.q0 = s.wp_q[0];
+  s.qd0 = VecX::Zero(n);
+  if (auto in = root.get("initial")) {
+    in->only({"q", "qd"});
+    if (auto q = in->get("q")) s.q0 = vec_or_scalar(q, n, 0);
+    if (auto q = in->get("qd")) s.qd0 = vec_or_scalar(q, n, 0);
+  }
+  s.fric_viscous = VecX::Zero(n);
+  s.fric_coulomb = VecX::Zero(n);
+  if (auto p = root.get("perturb")) {
+    p->only({"mass", "com", "inertia", "viscous", "coulomb"});
+    s.err_mass = p->num_or("mass", 0);
+    s.err_com = p->num_or("com", 0);
+    s.err_inertia = p->num_or("inertia", 0);
+    s.fric_viscous = vec_or_scalar(p->get("viscous"), n, 0);
+    s.fric_coulomb = vec_or_scalar(p->get("coulomb"), n, 0);
+  }
+  s.tau_bias = VecX::Zero(n);
+  s.joint_rate_hz = s.rate_hz;
+  if (auto j = root.get("joints")) {
+    j->only({"counts_per_rev", "vel_resolution", "pos_noise", "vel_noise", "tau_noise", "tau_bias", "rate_hz"});
+    s.enc_counts_per_rev = j->num_or("counts_per_rev", 0);
+    s.vel_resolution = j->num_or("vel_resolution", 0);
+    s.pos_noise = j->num_or("pos_noise", 0);
+    s.vel_noise = j->num_or("vel_noise", 0);
+    s.tau_noise = j->num_or("tau_noise", 0);
+    s.tau_bias = vec_or_scalar(j->get("tau_bias"), n, 0);
+    if (auto r = j->get("rate_hz")) {
+      s.joint_rate_hz = r->num();
+      check_rate(r, s.rate_hz, s.joint_rate_hz);
+    }
+  }
+  s.ft.assign(s.rig.sensors.size(), FtModel());
+  for (auto& f : s.ft) f.rate_hz = s.rate_hz;
+  if (auto f = root.get("ft")) {
+    if (f->kind != YNode::Map) f->reject("a mapping: all and/or sensor names");
+    if (auto a = f->get("all"))
+      for (auto& m : s.ft) parse_ft(*a, m);
+    for (auto& e : f->map) {
+      if (e.first == "all") continue;
+      size_t i = 0;
+      while (i < s.rig.sensors.size() && s.rig.sensors[i].name != e.first) i++;
+      if (i == s.rig.sensors.size())
+        throw Error(e.second.where() + ": key '" + e.second.path + "': not a sensor of the rig");
+      parse_ft(e.second, s.ft[i]);
+    }
+    for (size_t i = 0; i < s.ft.size(); i++) check_rate(f, s.rate_hz, s.ft[i].rate_hz);
+  }
+  if (auto fs = root.get("forces")) {
+    if (fs->kind != YNode::Seq) fs->reject("a list of point forces");
+    for (auto& e : fs->items) {
+      e.only({"name", "link", "point", "force", "frame", "profile"});
+      PointForce pf;
+      pf.link = e.at("link").str();
+      pf.name = e.str_or("name", pf.link);
+      auto p = e.at("point").nums(3);
+      pf.point = Vec3(p[0], p[1], p[2]);
+      auto f = e.at("force").nums(3);
+      pf.force = Vec3(f[0], f[1], f[2]);
+      std::string fr = e.str_or("frame", "base");
+      if (fr == "link") pf.in_link = true;
+      else if (fr != "base") e.at("frame").reject("base or link");
+      pf.profile = Profile::parse(e.at("profile"));
+      s.forces.push_back(pf);
+    }
+  }
+  if (auto ts = root.get("torques")) {
+    if (ts->kind != YNode::Seq) ts->reject("a list of joint torque disturbances");
+    for (auto& e : ts->items) {
+      e.only({"joint", "amplitude", "profile"});
+      JointTorque jt;
+      jt.joint = e.at("joint").str();
+      jt.amplitude = e.at("amplitude").num();
+      jt.profile = Profile::parse(e.at("profile"));
+      bool found = false;
+      for (int i = 0; i < n; i++)
+        if (s.rig.joints[i] == jt.joint) {
+          jt.dof = i;
+          found = true;
+        }
+      if (!found) e.at("joint").reject("an actuated joint of the rig");
+      s.torques.push_back(jt);
+    }
+  }
+  // Link names are checked against the model when the simulator is built;
+  // do it here too so a bad scenario fails with its line.
+  Model m = s.rig.build();
+  if (auto fs = root.get("forces"))
+    for (size_t i = 0; i < s.forces.size(); i++) {
+      s.forces[i].body = m.body_index(s.forces[i].link);
+      if (s.forces[i].body < 0) fs->items[i].at("link").reject("a link of the rig's URDF");
+    }
+  return s;
+}
+
+// ---- simulator -------------------------------------------------------------
+
+Simulator::Simulator(const Scenario& sc) : sc_(sc), rng_(sc.seed) {
+  nominal_ = sc_.rig.build();
+  plant_ = nominal_;
+  int N = plant_.nbodies();
+  // Model error drawn first, so it depends on the seed alone.
+  for (int i = 0; i < N; i++) {
+    Body& b = plant_.body(i);
+    if (b.m <= 0) continue;
+    double fm = std::max(0.1, 1.0 + sc_.err_mass * gauss());
+    Vec3 dc(gauss(), gauss(), gauss());
+    double fi = std::max(0.1, 1.0 + sc_.err_inertia * gauss());
+    b.m *= fm;
+    b.c += sc_.err_com * dc;
+    b.Ic *= fi;
+  }
+  seg_of_body_.assign(N, -1);
+  for (int b = 0; b < N; b++)
+    for (int j = b; j >= 0 && seg_of_body_[b] < 0; j = plant_.body(j).parent)
+      for (size_t s = 0; s < plant_.sensors().size(); s++)
+        if (plant_.sensors()[s].body == j) seg_of_body_[b] = (int)s;
+  int n = plant_.ndof();
+  q_ = sc_.q0;
+  qd_ = sc_.qd0;
+  held_q_ = q_;
+  held_qd_ = qd_;
+  held_tau_ = VecX::Zero(n);
+  held_ft_.assign(plant_.sensors().size(), Vec6::Zero());
+}
+
+double Simulator::gauss() {
+  // Box-Muller on the standard's fully specified mt19937_64, so a seed gives
+  // the same numbers with any standard library.
+  double u1 = ((rng_() >> 11) + 1) * (1.0 / 9007199254740993.0);
+  double u2 = (rng_() >> 11) * (1.0 / 9007199254740992.0);
+  return std::sqrt(-2 * std::log(u1)) * std::cos(2 * M_PI * u2);
+}
+
+void Simulator::desired(double t, VecX& q, VecX& qd, VecX& qdd) const {
+  int n = nominal_.ndof();
+  qd = VecX::Zero(n);
+  qdd = VecX::Zero(n);
+  const auto& T = sc_.wp_t;
+  if (t <= T.front()) {
+    q = sc_.wp_q.front();
+    return;
+  }
+  if (t >= T.back()) {
+    q = sc_.wp_q.back();
+    return;
+  }
+  size_t i = 0;
+  while (t >= T[i + 1]) i++;
+  double d = T[i + 1] - T[i], s = (t - T[i]) / d;
+  double b = s * s * s * (10 - 15 * s + 6 * s * s);
+  double db = 30 * s * s * (1 - 2 * s + s * s) / d;
+  double ddb = (60 * s - 180 * s * s + 120 * s * s * s) / (d * d);
+  VecX dq = sc_.wp_q[i + 1] - sc_.wp_q[i];
+  q = sc_.wp_q[i] + b * dq;
+  qd = db * dq;
+  qdd = ddb * dq;
+}
+
+void Simulator::external(double t, const Kin& kin, std::vector<Vec6>& fext, VecX& tau_dist) const {
+  fext.assign(plant_.nbodies(), Vec6::Zero());
+  tau_dist = VecX::Zero(plant_.ndof());
+  for (auto& f : sc_.forces) {
+    double s = f.profile.eval(t);
+    if (s == 0.0) continue;
+    const Mat3& Rw = kin.Rw[f.body];
+    Vec3 Fb = f.in_link ? Vec3(f.force * s) : Vec3(Rw.transpose() * f.force * s);
+    fext[f.body].head<3>() += Fb;
+    fext[f.body].tail<3>() += f.point.cross(Fb);
+  }
+  for (auto& jt : sc_.torques) tau_dist[jt.dof] += jt.amplitude * jt.profile.eval(t);
+}
+
+VecX Simulator::friction(const VecX& qd) const {
+  VecX f(qd.size());
+  for (int i = 0; i < qd.size(); i++)
+    f[i] = sc_.fric_viscous[i] * qd[i] + sc_.fric_coulomb[i] * std::tanh(qd[i] / 1e-3);
+  return f;
+}
+
+VecX Simulator::accel(double t, const VecX& q, const VecX& qd, const VecX& tau) const {
+  Kin kin;
+  plant_.kinematics(q, qd, kin);
+  std::vector<Vec6> fext;
+  VecX td;
+  external(t, kin, fext, td);
+  return plant_.forward_dynamics(q, qd, tau + td - friction(qd), &fext);
+}
+
+static double quantize(double x, double res) { return res > 0 ? std::round(x / res) * res : x; }
+
+void Simulator::step(Tick& o) {
+  const int n = plant_.ndof();
+  const size_t ns = plant_.sensors().size();
+  const double dt = 1.0 / sc_.rate_hz, t = k_ * dt;
+  o.k = k_;
+  o.t = t;
+  o.q = q_;
+  o.qd = qd_;
+
+  // Joint sensors: encoders and torque sensors sample together.
+  long jdiv = std::lround(sc_.rate_hz / sc_.joint_rate_hz);
+  o.joint_fresh = (k_ % jdiv) == 0;
+  if (o.joint_fresh) {
+    double pres = sc_.enc_counts_per_rev > 0 ? 2 * M_PI / sc_.enc_counts_per_rev : 0;
+    for (int i = 0; i < n; i++) {
+      held_q_[i] = quantize(q_[i] + sc_.pos_noise * gauss(), pres);
+      held_qd_[i] = quantize(qd_[i] + sc_.vel_noise * gauss(), sc_.vel_resolution);
+    }
+  }
+  o.q_meas = held_q_;
+  o.qd_meas = held_qd_;
+
+  // Controller on the nominal model, zero-order hold over the period.
+  VecX qdes, qddes, qdddes;
+  desired(t, qdes, qddes, qdddes);
+  o.q_des = qdes;
+  const VecX& qf = sc_.measured_feedback ? held_q_ : q_;
+  const VecX& qdf = sc_.measured_feedback ? held_qd_ : qd_;
+  VecX ff = VecX::Zero(n);
+  if (sc_.feedforward == Scenario::FF_INVDYN) ff = nominal_.rnea(qf, qdf, qdddes, nullptr, true);
+  if (sc_.feedforward == Scenario::FF_GRAVITY) ff = nominal_.rnea(qf, VecX::Zero(n), VecX::Zero(n), nullptr, true);
+  VecX tau = ff + sc_.kp.cwiseProduct(qdes - qf) + sc_.kd.cwiseProduct(qddes - qdf);
+  o.tau_act = tau;
+  if (o.joint_fresh)
+    for (int i = 0; i < n; i++) held_tau_[i] = tau[i] + sc_.tau_bias[i] + sc_.tau_noise * gauss();
+  o.tau_meas = held_tau_;
+
+  // True accelerations and transmitted wrenches at this instant.
+  Kin kin;
+  plant_.kinematics(q_, qd_, kin);
+  std::vector<Vec6> fext;
+  VecX tdist;
+  external(t, kin, fext, tdist);
+  o.tau_fric = friction(qd_);
+  o.qdd = plant_.forward_dynamics(q_, qd_, tau + tdist - o.tau_fric, &fext);
+  std::vector<Vec6> f;
+  plant_.rnea(q_, qd_, o.qdd, &fext, true, &f);
+  // External loads alone: with no motion and no gravity, RNEA returns minus
+  // the external wrench accumulated over each subtree.
+  std::vector<Vec6> fe;
+  VecX tq = plant_.rnea(q_, VecX::Zero(n), VecX::Zero(n), &fext, false, &fe);
+  o.tau_ext = -tq + tdist;
+
+  o.ft_true.resize(ns);
+  o.ext_sensor.resize(ns);
+  o.ext_sensor_base.resize(ns);
+  o.ext_segment_base.resize(ns);
+  o.ft_fresh.resize(ns);
+  o.ft_reading.resize(ns);
+  auto to_base = [&](int b, const Vec6& w) {
+    Vec6 r;
+    r.head<3>() = kin.Rw[b] * w.head<3>();
+    r.tail<3>() = kin.Rw[b] * w.tail<3>() + kin.pw[b].cross(r.head<3>());
+    return r;
+  };
+  for (size_t s = 0; s < ns; s++) {
+    const Sensor& S = plant_.sensors()[s];
+    const RigSensor& RS = sc_.rig.sensors[s];
+    o.ft_true[s] = f[S.body];
+    o.ext_sensor[s] = -fe[S.body];
+    o.ext_sensor_base[s] = to_base(S.body, o.ext_sensor[s]);
+    long div = std::lround(sc_.rate_hz / sc_.ft[s].rate_hz);
+    o.ft_fresh[s] = (k_ % div) == 0;
+    if (o.ft_fresh[s]) {
+      Vec6 w = RS.tool_on_sensor ? Vec6(-f[S.body]) : f[S.body];
+      Vec6 dev;
+      if (S.dim == 6) {
+        dev.head<3>() = RS.R_dev.transpose() * w.head<3>();
+        dev.tail<3>() = RS.R_dev.transpose() * w.tail<3>();
+      } else {
+        dev = Vec6::Zero();
+        dev[0] = S.axis.dot(w.tail<3>());
+      }
+      const FtModel& fm = sc_.ft[s];
+      for (int i = 0; i < S.dim; i++) {
+        bool force = S.dim == 6 && i < 3;
+        dev[i] += fm.bias[i] + fm.drift[i] * t + (force ? fm.force_noise : fm.moment_noise) * gauss();
+      }
+      held_ft_[s] = dev;
+    }
+    o.ft_reading[s] = held_ft_[s];
+  }
+  for (size_t s = 0; s < ns; s++) {
+    o.ext_segment_base[s] = o.ext_sensor_base[s];
+    for (size_t c = 0; c < ns; c++) {
+      if (c == s) continue;
+      int pb = plant_.body(plant_.sensors()[c].body).parent;
+      if (pb >= 0 && seg_of_body_[pb] == (int)s) o.ext_segment_base[s] -= o.ext_sensor_base[c];
+    }
+  }
+  o.contacts.clear();
+  for (size_t i = 0; i < sc_.forces.size(); i++) {
+    const PointForce& pf = sc_.forces[i];
+    double s = pf.profile.eval(t);
+    if (s == 0.0) continue;
+    Tick::Contact c;
+    c.index = (int)i;
+    c.point_base = kin.pw[pf.body] + kin.Rw[pf.body] * pf.point;
+    c.force_base = pf.in_link ? Vec3(kin.Rw[pf.body] * pf.force * s) : Vec3(pf.force * s);
+    c.segment = seg_of_body_[pf.body];
+    o.contacts.push_back(c);
+  }
+
+  // RK4 over the period in sub-steps, the actuator torque held.
+  double h = dt / sc_.substeps;
+  for (int j = 0; j < sc_.substeps; j++) {
+    double ts = t + j * h;
+    VecX k1q = qd_, k1v = accel(ts, q_, qd_, tau);
+    VecX k2q = qd_ + 0.5 * h * k1v, k2v = accel(ts + 0.5 * h, q_ + 0.5 * h * k1q, k2q, tau);
+    VecX k3q = qd_ + 0.5 * h * k2v, k3v = accel(ts + 0.5 * h, q_ + 0.5 * h * k2q, k3q, tau);
+    VecX k4q = qd_ + h * k3v, k4v = accel(ts + h, q_ + h * k3q, k4q, tau);
+    q_ += h / 6 * (k1q + 2 * k2q + 2 * k3q + k4q);
+    qd_ += h / 6 * (k1v + 2 * k2v + 2 * k3v + k4v);
+  }
+  k_++;
+}
+
+}  // namespace sim

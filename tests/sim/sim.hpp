@@ -1,0 +1,150 @@
+// The simulator: a scenario (trajectory, controller, external inputs, model
+// errors, sensor models) run on the rig's rigid-body model, producing per
+// tick the measurements a real rig's buses would carry and the ground truth.
+#pragma once
+#include <cstdint>
+#include <random>
+#include <string>
+#include <vector>
+
+#include "tests/sim/model.hpp"
+#include "tests/sim/yamltree.hpp"
+
+namespace sim {
+
+// The rig as the configuration (config/rig.yaml, section model:) describes it.
+struct RigSensor {
+  std::string name, joint;
+  int dim = 6;
+  Vec3 axis = Vec3::UnitZ();
+  bool tool_on_sensor = true;      // reports: tool_on_sensor (reading = -tau_s)
+  Mat3 R_dev = Mat3::Identity();   // device frame in the sensor-joint frame
+};
+
+struct Rig {
+  std::string yaml, urdf;
+  std::vector<std::string> joints;
+  std::vector<std::pair<std::string, double>> locked;
+  Vec3 gravity = Vec3(0, 0, -9.81);
+  std::vector<RigSensor> sensors;
+  // Reads the model: section of the rig configuration (other sections ignored).
+  static Rig load(const std::string& yaml);
+  Model build() const;
+};
+
+// A scalar time profile s(t) that scales a force or torque.
+struct Profile {
+  enum Type { Constant, Step, Ramp, Sine, Impulse, Release } type = Constant;
+  double t0 = 0, t1 = 1e30, t2 = 1e30;  // start / end of rise or active window / release
+  double freq = 1, phase = 0, width = 0.005;
+  double eval(double t) const;
+  static Profile parse(const YNode& n);
+};
+
+struct PointForce {
+  std::string name, link;
+  int body = -1;
+  Vec3 point = Vec3::Zero();      // link frame
+  Vec3 force = Vec3::Zero();      // N, frame per `in_link`
+  bool in_link = false;           // force direction fixed in the link (else base frame)
+  Profile profile;
+};
+
+struct JointTorque {
+  std::string joint;
+  int dof = -1;
+  double amplitude = 0;  // N·m (or N)
+  Profile profile;
+};
+
+struct FtModel {            // per F/T sensor measurement model
+  double rate_hz = 8000;
+  double force_noise = 0, moment_noise = 0;       // std dev, N / N·m
+  Vec6 bias = Vec6::Zero(), drift = Vec6::Zero(); // device frame; drift per second
+};
+
+struct Scenario {
+  std::string file, name, description;
+  uint64_t seed = 1;
+  double duration = 1.0, rate_hz = 8000;
+  int substeps = 2;
+  Rig rig;
+  // controller
+  VecX kp, kd;
+  enum Feedforward { FF_NONE, FF_GRAVITY, FF_INVDYN } feedforward = FF_GRAVITY;
+  std::vector<double> wp_t;
+  std::vector<VecX> wp_q;
+  VecX q0, qd0;                       // initial state (default: first waypoint, at rest)
+  // model error (plant differs from the nominal model the controller and the observer use)
+  double err_mass = 0, err_com = 0, err_inertia = 0;
+  VecX fric_viscous, fric_coulomb;
+  // sensors
+  double enc_counts_per_rev = 0;  // 0: no quantization
+  double vel_resolution = 0;      // rad/s, 0: none
+  double pos_noise = 0, vel_noise = 0, tau_noise = 0;
+  VecX tau_bias;
+  double joint_rate_hz = 8000;
+  std::vector<FtModel> ft;        // per rig sensor
+  std::vector<PointForce> forces;
+  std::vector<JointTorque> torques;
+  bool measured_feedback = true;  // controller acts on measured (quantized, noisy) q, qd
+
+  // Parses FILE; relative paths (rig:) are resolved against FILE's directory.
+  static Scenario load(const std::string& file);
+};
+
+// Everything known at one tick.
+struct Tick {
+  long k = 0;
+  double t = 0;
+  VecX q, qd, qdd;                 // true state
+  VecX q_meas, qd_meas, tau_meas;  // joint sensors (held between samples)
+  VecX tau_act;                    // actuator torque applied
+  VecX tau_ext;                    // true external joint torque (contacts + disturbances)
+  VecX tau_fric;                   // friction torque (model error, not external)
+  VecX q_des;
+  std::vector<Vec6> ft_true;       // tau_s: wrench P exerts on D, sensor frame, exact
+  std::vector<Vec6> ft_reading;    // device reading (convention, rotation, noise, bias), held
+  std::vector<bool> ft_fresh;      // a new F/T sample this tick
+  bool joint_fresh = true;
+  std::vector<Vec6> ext_sensor;      // true external wrench on subtree, sensor frame
+  std::vector<Vec6> ext_sensor_base; // same, base frame, moment about base origin
+  std::vector<Vec6> ext_segment_base;// external wrench on each segment, base frame
+  struct Contact {
+    int index;                       // into Scenario::forces
+    Vec3 point_base, force_base;
+    int segment;                     // sensor index, -1 above all sensors
+  };
+  std::vector<Contact> contacts;
+};
+
+class Simulator {
+ public:
+  explicit Simulator(const Scenario& sc);
+  const Model& nominal() const { return nominal_; }
+  const Model& plant() const { return plant_; }
+  const Scenario& scenario() const { return sc_; }
+  long ticks() const { return (long)(sc_.duration * sc_.rate_hz + 0.5); }
+  // Fills `out` for the current tick, then advances the state by one period.
+  void step(Tick& out);
+  int segment_of_body(int b) const { return seg_of_body_[b]; }
+
+  // Desired trajectory (quintic between waypoints, rest at each).
+  void desired(double t, VecX& q, VecX& qd, VecX& qdd) const;
+
+ private:
+  Scenario sc_;
+  Model nominal_, plant_;
+  VecX q_, qd_;
+  long k_ = 0;
+  std::mt19937_64 rng_;
+  std::vector<int> seg_of_body_;
+  VecX held_q_, held_qd_, held_tau_;
+  std::vector<Vec6> held_ft_;
+  double gauss();
+  void external(double t, const Kin& kin, std::vector<Vec6>& fext, VecX& tau_dist) const;
+  VecX accel(double t, const VecX& q, const VecX& qd, const VecX& tau) const;
+  VecX friction(const VecX& qd) const;
+};
+
+}  // namespace sim

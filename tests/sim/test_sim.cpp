@@ -1,0 +1,415 @@
+// Unit tests of the simulator against independent references: conservation
+// of energy, statics (weights from the URDF text), the analytic pendulum,
+// Newton's law by finite differences of momentum, J^T F by finite-difference
+// Jacobians, determinism from the seed, and configuration errors.
+#include <dirent.h>
+#include <unistd.h>
+#include <urdf_parser/urdf_parser.h>
+
+#include <cmath>
+#include <cstdio>
+#include <fstream>
+#include <functional>
+#include <string>
+
+#include "tests/sim/sim.hpp"
+#include "tests/sim/sim_io.hpp"
+
+// check.h defines a `fail` macro: include it after every C++ header.
+#include <check.h>
+
+using namespace sim;
+
+static const char* RIG = "config/rig.yaml";
+static std::string tmpdir;
+
+static std::string write_tmp(const std::string& name, const std::string& text) {
+  std::string p = tmpdir + "/" + name;
+  std::ofstream(p) << text;
+  return p;
+}
+
+static std::string rig_path() {
+  char buf[4096];
+  return std::string(getcwd(buf, sizeof buf)) + "/" + RIG;
+}
+
+static const char* HOLD_Q = "[0.2, -0.3, 0.1, -1.9, 0.3, 1.7, 0.5]";
+
+// ---- energy ---------------------------------------------------------------
+
+static double energy_drift(double rate, int substeps, double* e0_out) {
+  std::string y = "seed: 1\nduration: 0.4\nrate_hz: " + std::to_string(rate) + "\nsubsteps: " + std::to_string(substeps) +
+                  "\nrig: " + rig_path() +
+                  "\ncontroller: {kp: 0, kd: 0, feedforward: none, feedback: 'true'}\n"
+                  "trajectory: [{t: 0, q: " + HOLD_Q + "}]\n"
+                  "initial: {qd: [1.6, -1.0, 2.0, 1.4, -2.4, 1.8, 3.0]}\n";
+  Scenario sc = Scenario::load(write_tmp("energy.yaml", y));
+  Simulator s(sc);
+  Tick t;
+  double e0 = 0, worst = 0;
+  for (long k = 0; k < s.ticks(); k++) {
+    s.step(t);
+    double e = s.plant().kinetic_energy(t.q, t.qd) + s.plant().potential_energy(t.q);
+    if (k == 0) e0 = e;
+    worst = std::max(worst, std::fabs(e - e0));
+  }
+  if (e0_out) *e0_out = s.plant().kinetic_energy(sc.q0, sc.qd0);
+  return worst;
+}
+
+START_TEST(energy_conserved) {
+  double ke0;
+  double d = energy_drift(8000, 2, &ke0);
+  // At 8 kHz the drift sits at round-off; the order shows at a coarse step.
+  double c1 = energy_drift(250, 1, nullptr), c2 = energy_drift(250, 2, nullptr);
+  printf("energy: KE0 %.4f J, drift over 0.4 s at 8 kHz x2: %.3e J; at 250 Hz: %.3e J (x1), %.3e J (x2), ratio %.1f\n",
+         ke0, d, c1, c2, c1 / c2);
+  ck_assert_msg(ke0 > 1.0, "initial kinetic energy too small to be a test: %g", ke0);
+  ck_assert_msg(d < 1e-10 * ke0, "energy drift %g J of %g J", d, ke0);
+  // RK4 is fourth order: halving the step must shrink the error by ~16.
+  ck_assert_msg(c1 / c2 > 8, "error ratio %g between 1 and 2 sub-steps: not 4th order", c1 / c2);
+}
+END_TEST
+
+// ---- statics --------------------------------------------------------------
+
+// Mass distal to a link, summed from the URDF as urdfdom parsed it.
+static double urdf_mass_below(const std::string& urdf, const std::string& link) {
+  auto u = urdf::parseURDFFile(urdf);
+  std::function<double(urdf::LinkConstSharedPtr)> sum = [&](urdf::LinkConstSharedPtr l) {
+    double m = l->inertial ? l->inertial->mass : 0;
+    for (auto& c : l->child_links) m += sum(c);
+    return m;
+  };
+  return sum(u->getLink(link));
+}
+
+START_TEST(static_arm_weights) {
+  std::string y = std::string("seed: 3\nduration: 0.1\nrig: ") + rig_path() +
+                  "\ncontroller: {kp: 300, kd: 30, feedforward: gravity, feedback: 'true'}\n"
+                  "trajectory: [{t: 0, q: " + HOLD_Q + "}]\n";
+  Scenario sc = Scenario::load(write_tmp("static.yaml", y));
+  Simulator s(sc);
+  Tick t;
+  for (int k = 0; k < 800; k++) s.step(t);
+  const Model& m = s.plant();
+  ck_assert_msg(t.qd.norm() < 1e-9, "arm moved: |qd| %g", t.qd.norm());
+  Kin kin;
+  m.kinematics(t.q, t.qd, kin);
+  const double g = 9.81;
+  for (size_t i = 0; i < m.sensors().size(); i++) {
+    const Sensor& S = m.sensors()[i];
+    const RigSensor& RS = sc.rig.sensors[i];
+    double mass = urdf_mass_below(sc.rig.urdf, m.body(S.body).name);
+    // The proximal side must hold the distal subtree up: +m g along world z.
+    Vec3 F_world(0, 0, mass * g);
+    // Its moment about the sensor origin: r_com x F, with the subtree's CoM.
+    Vec3 mc = Vec3::Zero();
+    double ms = 0;
+    for (int b = 0; b < m.nbodies(); b++)
+      if (m.is_ancestor(S.body, b)) {
+        mc += m.body(b).m * (kin.pw[b] + kin.Rw[b] * m.body(b).c);
+        ms += m.body(b).m;
+      }
+    Vec3 com = mc / ms;
+    Vec3 M_world = (com - kin.pw[S.body]).cross(F_world);
+    const Mat3& R = kin.Rw[S.body];
+    Vec3 f = t.ft_true[i].head<3>(), mo = t.ft_true[i].tail<3>();
+    ck_assert_msg((R * f - F_world).norm() < 1e-9 * mass * g + 1e-12, "%s: force %g %g %g, weight %g",
+                  S.name.c_str(), (R * f).x(), (R * f).y(), (R * f).z(), mass * g);
+    ck_assert_msg((R * mo - M_world).norm() < 1e-9 * (mass * g + 1), "%s: moment off by %g", S.name.c_str(),
+                  (R * mo - M_world).norm());
+    // Device reading: tool_on_sensor, rotated into the device frame.
+    Vec3 dev = RS.R_dev.transpose() * (RS.tool_on_sensor ? Vec3(-f) : f);
+    ck_assert_msg((t.ft_reading[i].head<3>() - dev).norm() < 1e-12 * (1 + mass), "%s: reading", S.name.c_str());
+    printf("static: %s carries %.4f N (URDF mass below %.4f kg)\n", S.name.c_str(), (R * f).z(), mass);
+  }
+  // DESIGN.md: the base sensor under the Panda with its hand carries ~171 N
+  // before the rig's handle and tool; the rig adds both.
+  ck_assert_msg(t.ft_true[0].head<3>().z() > 171.0, "base sensor carries only %g N", t.ft_true[0][2]);
+}
+END_TEST
+
+// ---- pendulum -------------------------------------------------------------
+
+static const char* PENDULUM_URDF = R"(<robot name="pendulum">
+  <link name="world"/>
+  <joint name="ft_joint" type="fixed"><parent link="world"/><child link="mount"/>
+    <origin xyz="0 0 1.0" rpy="0 0 0"/></joint>
+  <link name="mount"/>
+  <joint name="hinge" type="revolute"><parent link="mount"/><child link="bob"/>
+    <origin xyz="0 0 0" rpy="0 0 0"/><axis xyz="0 1 0"/>
+    <limit effort="100" lower="-10" upper="10" velocity="100"/></joint>
+  <link name="bob"><inertial><origin xyz="0 0 -0.4" rpy="0 0 0"/><mass value="1.5"/>
+    <inertia ixx="0.01" ixy="0" ixz="0" iyy="0.02" iyz="0" izz="0.01"/></inertial></link>
+</robot>
+)";
+
+static double agm(double a, double b) {
+  for (int i = 0; i < 40; i++) {
+    double an = 0.5 * (a + b);
+    b = std::sqrt(a * b);
+    a = an;
+  }
+  return a;
+}
+
+START_TEST(pendulum_analytic) {
+  std::string urdf = write_tmp("pendulum.urdf", PENDULUM_URDF);
+  std::string rig = write_tmp("pendulum_rig.yaml",
+                              "model:\n  urdf: " + urdf +
+                                  "\n  joints: [hinge]\n  sensors:\n"
+                                  "    - {name: ft, joint: ft_joint, kind: ft6, reports: tool_on_sensor}\n");
+  const double th0 = M_PI / 2, m = 1.5, l = 0.4, Ipiv = 0.02 + m * l * l, g = 9.81;
+  std::string y = "seed: 1\nduration: 1.0\nsubsteps: 2\nrig: " + rig +
+                  "\ncontroller: {kp: 0, kd: 0, feedforward: none, feedback: 'true'}\n"
+                  "trajectory: [{t: 0, q: [0]}]\ninitial: {q: [1.5707963267948966]}\n";
+  Scenario sc = Scenario::load(write_tmp("pendulum.yaml", y));
+  Simulator s(sc);
+  Tick t, prev;
+  double quarter = -1, worst_f = 0;
+  for (long k = 0; k < s.ticks(); k++) {
+    prev = t;
+    s.step(t);
+    double th = t.q[0], w = t.qd[0];
+    // Analytic acceleration and the force the mount must supply: m (a_com - g).
+    double al = -(m * g * l / Ipiv) * std::sin(th);
+    Vec3 a(-l * (std::cos(th) * al - std::sin(th) * w * w), 0, l * (std::sin(th) * al + std::cos(th) * w * w));
+    Vec3 F = m * (a - Vec3(0, 0, -g));
+    worst_f = std::max(worst_f, (t.ft_true[0].head<3>() - F).norm());
+    ck_assert_msg(std::fabs(t.qdd[0] - al) < 1e-9, "tick %ld: qdd %g vs analytic %g", k, t.qdd[0], al);
+    // Reading is the negative (tool on sensor).
+    ck_assert(std::fabs(t.ft_reading[0][2] + t.ft_true[0][2]) < 1e-12);
+    if (k > 0 && quarter < 0 && prev.q[0] > 0 && th <= 0)
+      quarter = prev.t + (t.t - prev.t) * prev.q[0] / (prev.q[0] - th);
+  }
+  double T = 2 * M_PI * std::sqrt(Ipiv / (m * g * l)) / agm(1.0, std::cos(th0 / 2));
+  printf("pendulum: quarter period %.9f s simulated, %.9f s analytic (AGM); worst mount force error %.3e N\n",
+         quarter, T / 4, worst_f);
+  ck_assert_msg(quarter > 0, "pendulum never reached the bottom");
+  // Linear interpolation between 125 us ticks near the bottom (where the
+  // motion is nearly linear in time) is good to well below a microsecond.
+  ck_assert_msg(std::fabs(quarter - T / 4) < 1e-6, "quarter period %g vs %g", quarter, T / 4);
+  ck_assert_msg(worst_f < 1e-8, "mount force error %g N", worst_f);
+}
+END_TEST
+
+// ---- Newton's law by finite differences ------------------------------------
+
+// Linear momentum and angular momentum about the root origin of a subtree.
+static void subtree_momentum(const Model& m, int root, const VecX& q, const VecX& qd, Vec3& P, Vec3& L) {
+  Kin k;
+  m.kinematics(q, qd, k);
+  P = L = Vec3::Zero();
+  for (int b = 0; b < m.nbodies(); b++)
+    if (m.is_ancestor(root, b)) {
+      const Body& B = m.body(b);
+      Vec3 w = k.Rw[b] * k.v[b].tail<3>();
+      Vec3 vc = k.Rw[b] * (k.v[b].head<3>() + k.v[b].tail<3>().cross(B.c));
+      Vec3 pc = k.pw[b] + k.Rw[b] * B.c;
+      P += B.m * vc;
+      L += pc.cross(B.m * vc) + k.Rw[b] * B.Ic * k.Rw[b].transpose() * w;
+    }
+}
+
+START_TEST(ft_newton_finite_difference) {
+  // The arm falls freely (no actuator torque, so the motion is smooth across
+  // ticks) with a sinusoidal push on the tool: the wrist sensor's wrench must
+  // equal the rate of change of the tool's momentum minus gravity and the
+  // push (Newton and Euler for the subtree, by central differences).
+  std::string y = std::string("seed: 5\nduration: 0.3\nrig: ") + rig_path() +
+                  "\ncontroller: {kp: 0, kd: 0, feedforward: none, feedback: 'true'}\n"
+                  "trajectory: [{t: 0, q: [0, -0.4, 0, -2.0, 0, 1.6, 0.8]}]\n"
+                  "initial: {qd: [0.5, -0.3, 0.4, 0.6, -0.8, 0.7, 1.2]}\n"
+                  "perturb: {mass: 0.05, com: 0.005, inertia: 0.05}\n"
+                  "forces: [{name: push, link: panda_hand, point: [0.0, 0.03, 0.06], force: [3, -5, 8],"
+                  " profile: {type: sine, t0: 0.0, freq_hz: 3}}]\n";
+  Scenario sc = Scenario::load(write_tmp("newton.yaml", y));
+  Simulator s(sc);
+  const Model& m = s.plant();
+  int si = -1;
+  for (size_t i = 0; i < m.sensors().size(); i++)
+    if (m.sensors()[i].name == "ee_ft") si = (int)i;
+  ck_assert(si >= 0);
+  int root = m.sensors()[si].body;
+  double msub = 0;
+  Kin k0;
+  for (int b = 0; b < m.nbodies(); b++)
+    if (m.is_ancestor(root, b)) msub += m.body(b).m;
+  std::vector<Tick> ticks(s.ticks());
+  for (auto& t : ticks) s.step(t);
+  double h = 1.0 / sc.rate_hz, worst_f = 0, worst_m = 0, scale_f = 0, scale_m = 0;
+  for (size_t k = 1; k + 1 < ticks.size(); k += 37) {
+    Vec3 Pp, Lp, Pm, Lm;
+    subtree_momentum(m, root, ticks[k + 1].q, ticks[k + 1].qd, Pp, Lp);
+    subtree_momentum(m, root, ticks[k - 1].q, ticks[k - 1].qd, Pm, Lm);
+    Vec3 dP = (Pp - Pm) / (2 * h), dL = (Lp - Lm) / (2 * h);
+    Kin kin;
+    m.kinematics(ticks[k].q, ticks[k].qd, kin);
+    Vec3 Fext = Vec3::Zero(), Mext = Vec3::Zero(), Mg = Vec3::Zero();
+    for (auto& c : ticks[k].contacts) {
+      Fext += c.force_base;
+      Mext += c.point_base.cross(c.force_base);
+    }
+    for (int b = 0; b < m.nbodies(); b++)
+      if (m.is_ancestor(root, b))
+        Mg += (kin.pw[b] + kin.Rw[b] * m.body(b).c).cross(m.body(b).m * m.gravity);
+    Vec3 F = kin.Rw[root] * ticks[k].ft_true[si].head<3>();
+    Vec3 M = kin.Rw[root] * ticks[k].ft_true[si].tail<3>() + kin.pw[root].cross(F);
+    worst_f = std::max(worst_f, (F - (dP - msub * m.gravity - Fext)).norm());
+    worst_m = std::max(worst_m, (M - (dL - Mg - Mext)).norm());
+    scale_f = std::max(scale_f, F.norm());
+    scale_m = std::max(scale_m, M.norm());
+  }
+  printf("newton-euler: ee_ft vs momentum rates: force %.3e N (|F| <= %.2f), moment %.3e Nm (|M| <= %.2f)\n",
+         worst_f, scale_f, worst_m, scale_m);
+  ck_assert_msg(scale_f > 5 && scale_m > 1, "not a test: the tool is barely loaded");
+  ck_assert_msg(worst_f < 1e-5 * scale_f, "sensor force disagrees with Newton's law by %g N", worst_f);
+  ck_assert_msg(worst_m < 1e-5 * scale_m, "sensor moment disagrees with Euler's law by %g Nm", worst_m);
+}
+END_TEST
+
+// ---- tau_ext = J^T F --------------------------------------------------------
+
+START_TEST(tau_ext_jacobian_transpose) {
+  std::string y = std::string("seed: 9\nduration: 0.05\nrig: ") + rig_path() +
+                  "\ncontroller: {kp: 300, kd: 30}\n"
+                  "trajectory: [{t: 0, q: " + HOLD_Q + "}]\n"
+                  "forces: [{name: a, link: panda_link4, point: [0.02, 0.05, -0.03], force: [10, -4, 6],"
+                  " profile: {type: step, t0: 0.01}},"
+                  " {name: b, link: ee_ft_link, point: [0.01, 0.0, 0.02], force: [1, 2, -3], frame: link,"
+                  " profile: {type: constant}}]\n"
+                  "torques: [{joint: panda_joint5, amplitude: 2.5, profile: {type: constant}}]\n";
+  Scenario sc = Scenario::load(write_tmp("jt.yaml", y));
+  Simulator s(sc);
+  const Model& m = s.plant();
+  Tick t;
+  for (int k = 0; k < 200; k++) s.step(t);
+  ck_assert_int_eq((int)t.contacts.size(), 2);
+  VecX expect = VecX::Zero(m.ndof());
+  expect[4] += 2.5;
+  for (auto& c : t.contacts) {
+    const PointForce& pf = sc.forces[c.index];
+    for (int j = 0; j < m.ndof(); j++) {
+      const double e = 1e-6;
+      VecX qp = t.q, qm = t.q;
+      qp[j] += e;
+      qm[j] -= e;
+      Kin kp, km;
+      m.kinematics(qp, t.qd, kp);
+      m.kinematics(qm, t.qd, km);
+      Vec3 dp = ((kp.pw[pf.body] + kp.Rw[pf.body] * pf.point) - (km.pw[pf.body] + km.Rw[pf.body] * pf.point)) / (2 * e);
+      expect[j] += dp.dot(c.force_base);
+    }
+  }
+  ck_assert_msg((t.tau_ext - expect).norm() < 1e-6, "tau_ext off by %g", (t.tau_ext - expect).norm());
+  // Sensor truths: base sees both contacts, the wrist sensor only the tool's,
+  // the handle nothing; segments split them.
+  int base = 0, ui = 1, ee = 2;
+  Vec6 wa = Vec6::Zero(), wb = Vec6::Zero();
+  for (auto& c : t.contacts) {
+    Vec6& w = sc.forces[c.index].name == "a" ? wa : wb;
+    w.head<3>() = c.force_base;
+    w.tail<3>() = c.point_base.cross(c.force_base);
+  }
+  ck_assert((t.ext_sensor_base[base] - (wa + wb)).norm() < 1e-9);
+  ck_assert((t.ext_sensor_base[ee] - wb).norm() < 1e-9);
+  ck_assert(t.ext_sensor_base[ui].norm() < 1e-12);
+  ck_assert((t.ext_segment_base[base] - wa).norm() < 1e-9);
+  ck_assert((t.ext_segment_base[ee] - wb).norm() < 1e-9);
+  ck_assert_int_eq(s.segment_of_body(sc.forces[0].body), base);
+  ck_assert_int_eq(s.segment_of_body(sc.forces[1].body), ee);
+}
+END_TEST
+
+// ---- determinism -----------------------------------------------------------
+
+static std::string run_prefix(const Scenario& sc, long ticks) {
+  Simulator s(sc);
+  Tick t;
+  std::string out;
+  for (long k = 0; k < ticks; k++) {
+    s.step(t);
+    out += truth_line(s, t);
+    out += samples_line(s, t);
+  }
+  return out;
+}
+
+START_TEST(scenarios_deterministic) {
+  DIR* d = opendir("tests/scenarios");
+  ck_assert_msg(d != nullptr, "tests/scenarios missing");
+  int count = 0;
+  while (dirent* e = readdir(d)) {
+    std::string n = e->d_name;
+    if (n.size() < 6 || n.substr(n.size() - 5) != ".yaml") continue;
+    Scenario sc = Scenario::load("tests/scenarios/" + n);
+    std::string a = run_prefix(sc, 160), b = run_prefix(sc, 160);
+    ck_assert_msg(a == b, "%s: two runs from seed %llu differ", n.c_str(), (unsigned long long)sc.seed);
+    bool noisy = sc.tau_noise > 0 || sc.err_mass > 0;
+    for (auto& f : sc.ft) noisy |= f.force_noise > 0;
+    if (noisy) {
+      Scenario sc2 = sc;
+      sc2.seed++;
+      ck_assert_msg(run_prefix(sc2, 160) != a, "%s: seed does not matter", n.c_str());
+    }
+    count++;
+  }
+  closedir(d);
+  printf("determinism: %d scenarios regenerate identically from their seeds\n", count);
+  ck_assert_msg(count >= 8, "only %d scenarios", count);
+}
+END_TEST
+
+// ---- configuration errors --------------------------------------------------
+
+static std::string load_error(const std::string& text) {
+  try {
+    Scenario::load(write_tmp("bad.yaml", text));
+  } catch (const Error& e) {
+    return e.what();
+  }
+  return "";
+}
+
+START_TEST(scenario_errors) {
+  std::string base = std::string("seed: 1\nduration: 0.1\nrig: ") + rig_path() + "\n";
+  std::string traj = std::string("trajectory: [{t: 0, q: ") + HOLD_Q + "}]\n";
+  std::string e = load_error(base + traj + "colour: red\n");
+  ck_assert_msg(e.find("bad.yaml:5:") != std::string::npos && e.find("'colour'") != std::string::npos, "%s", e.c_str());
+  e = load_error(base + traj + "forces: [{link: panda_link9, point: [0,0,0], force: [1,0,0], profile: {type: step}}]\n");
+  ck_assert_msg(e.find("bad.yaml:5:") != std::string::npos && e.find("panda_link9") != std::string::npos, "%s", e.c_str());
+  e = load_error(base + "trajectory: [{t: 0, q: [1, 2]}]\n");
+  ck_assert_msg(e.find("bad.yaml:4:") != std::string::npos && e.find("list of 7 numbers") != std::string::npos, "%s", e.c_str());
+  e = load_error(base + traj + "torques: [{joint: panda_joint5, amplitude: 1, profile: {type: wobble}}]\n");
+  ck_assert_msg(e.find("bad.yaml:5:") != std::string::npos && e.find("wobble") != std::string::npos, "%s", e.c_str());
+  e = load_error("seed: 1\nduration: 0.1\nrig: /nonexistent/rig.yaml\n" + traj);
+  ck_assert_msg(e.find("/nonexistent/rig.yaml") != std::string::npos, "%s", e.c_str());
+  e = load_error(base + traj + "joints: {rate_hz: 3000}\n");
+  ck_assert_msg(e.find("divides") != std::string::npos, "%s", e.c_str());
+}
+END_TEST
+
+int main() {
+  char tmpl[] = "/tmp/test_sim.XXXXXX";
+  tmpdir = mkdtemp(tmpl);
+  Suite* s = suite_create("sim");
+  TCase* tc = tcase_create("sim");
+  tcase_set_timeout(tc, 300);
+  tcase_add_test(tc, energy_conserved);
+  tcase_add_test(tc, static_arm_weights);
+  tcase_add_test(tc, pendulum_analytic);
+  tcase_add_test(tc, ft_newton_finite_difference);
+  tcase_add_test(tc, tau_ext_jacobian_transpose);
+  tcase_add_test(tc, scenarios_deterministic);
+  tcase_add_test(tc, scenario_errors);
+  suite_add_tcase(s, tc);
+  SRunner* sr = srunner_create(s);
+  srunner_run_all(sr, CK_NORMAL);
+  int failed = srunner_ntests_failed(sr);
+  srunner_free(sr);
+  std::string cmd = "rm -rf " + tmpdir;
+  if (system(cmd.c_str())) {}
+  return failed ? 1 : 0;
+}
