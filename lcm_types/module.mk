@@ -38,5 +38,5 @@ $(LCM_JAR): $(LCM_STAMP)
 .PHONY: lcm-types
 lcm-types: $(LIB)/libcontactd_lcm.a
 ifneq ($(LCM_DEFS),)
-BINS += $(LIB)/libcontactd_lcm.a
+BINS += $(LIB)/libcontactd_lcm.a $(LCM_JAR)
 endif

@@ -1,0 +1,54 @@
+# daemon/: configuration, RT loop, health, LCM publisher, commands, sd_notify.
+# libcontactd_daemon.a holds everything except main.c so the tests link it.
+
+DAEMON_SRCS   := $(filter-out daemon/main.c daemon/bench_%.c,$(sort $(wildcard daemon/*.c)))
+DAEMON_OBJS   := $(patsubst %.c,$(OBJ)/%.c.o,$(DAEMON_SRCS))
+DAEMON_CFLAGS := $(call pkgcflags,lcm yaml-0.1 libsystemd) -DCONTACTD_PREFIX='"$(PREFIX)"'
+# A program linking libcontactd_daemon.a links these after it (core is C++).
+DAEMON_LDLIBS := $(LIB)/libcontactd_daemon.a $(LIB)/libcontactd_drivers.a \
+                 $(LIB)/libcontactd_core.a $(LIB)/libcontactd_lcm.a \
+                 $(CORE_LDLIBS) $(call pkglibs,lcm yaml-0.1 libsystemd)
+DAEMON_LIBS   := $(LIB)/libcontactd_daemon.a $(LIB)/libcontactd_drivers.a \
+                 $(LIB)/libcontactd_core.a $(LIB)/libcontactd_lcm.a
+
+$(OBJ)/daemon/%.c.o: CFLAGS += $(DAEMON_CFLAGS)
+$(DAEMON_OBJS) $(OBJ)/daemon/main.c.o: | $(LCM_STAMP)
+$(LIB)/libcontactd_daemon.a: $(DAEMON_OBJS)
+ALL_OBJS += $(DAEMON_OBJS)
+
+$(BIN)/contactd: $(OBJ)/daemon/main.c.o $(DAEMON_LIBS)
+	@mkdir -p $(@D)
+	$(CXX) $(LDFLAGS) -o $@ $(OBJ)/daemon/main.c.o $(DAEMON_LDLIBS) $(LDLIBS)
+BINS += $(BIN)/contactd
+INSTALL_BINS += $(BIN)/contactd
+
+# Benchmarks: loop wake-up latency at 8 kHz, compute per tick, replay throughput.
+$(BIN)/bench_daemon: $(OBJ)/daemon/bench_daemon.c.o $(DAEMON_LIBS)
+	@mkdir -p $(@D)
+	$(CXX) $(LDFLAGS) -o $@ $(OBJ)/daemon/bench_daemon.c.o $(DAEMON_LDLIBS) $(LDLIBS)
+$(OBJ)/daemon/bench_daemon.c.o: | $(LCM_STAMP)
+ifneq ($(wildcard daemon/bench_daemon.c),)
+BENCHES += $(BIN)/bench_daemon
+endif
+
+# Unit tests: one Check runner from tests/unit/daemon/*.c.
+DAEMON_TEST_SRCS := $(sort $(wildcard tests/unit/daemon/*.c))
+DAEMON_TEST_OBJS := $(patsubst %.c,$(OBJ)/%.c.o,$(DAEMON_TEST_SRCS))
+$(OBJ)/tests/unit/daemon/%.c.o: CFLAGS += $(DAEMON_CFLAGS) $(call pkgcflags,check)
+$(DAEMON_TEST_OBJS): | $(LCM_STAMP)
+$(BIN)/test_daemon: $(DAEMON_TEST_OBJS) $(DAEMON_LIBS) $(BIN)/contactd
+	@mkdir -p $(@D)
+	$(CXX) $(LDFLAGS) -o $@ $(DAEMON_TEST_OBJS) $(DAEMON_LDLIBS) $(call pkglibs,check) $(LDLIBS)
+ifneq ($(DAEMON_TEST_SRCS),)
+UNIT_RUNNERS += $(BIN)/test_daemon
+endif
+
+# HIL helpers (tests/hil/daemon_*.c), built for the vcan bed.
+DAEMON_HIL_SRCS := $(sort $(wildcard tests/hil/daemon_*.c))
+DAEMON_HIL_BINS := $(patsubst tests/hil/%.c,$(BIN)/hil/%,$(DAEMON_HIL_SRCS))
+$(OBJ)/tests/hil/daemon_%.c.o: CFLAGS += $(DAEMON_CFLAGS)
+$(patsubst %.c,$(OBJ)/%.c.o,$(DAEMON_HIL_SRCS)): | $(LCM_STAMP)
+$(BIN)/hil/daemon_%: $(OBJ)/tests/hil/daemon_%.c.o $(DAEMON_LIBS)
+	@mkdir -p $(@D)
+	$(CXX) $(LDFLAGS) -o $@ $< $(DAEMON_LDLIBS) $(LDLIBS)
+HIL_TESTS += $(DAEMON_HIL_BINS) $(BIN)/contactd

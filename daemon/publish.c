@@ -1,0 +1,506 @@
+/* Publisher / LCM side of the daemon: see publish.h. */
+#include "daemon/publish.h"
+
+#include <errno.h>
+#include <inttypes.h>
+#include <math.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "lcmtypes/contactd_ack_t.h"
+#include "lcmtypes/contactd_command_t.h"
+#include "lcmtypes/contactd_contacts_t.h"
+#include "lcmtypes/contactd_residual_t.h"
+#include "lcmtypes/contactd_status_t.h"
+
+int cdd_pub_init(cdd_pub *P, cdd_loop *L, lcm_t *lcm, lcm_eventlog_t *elog, FILE *jsonl)
+{
+	memset(P, 0, sizeof(*P));
+	P->L = L;
+	P->cfg = L->cfg;
+	P->model = L->model;
+	P->lcm = lcm;
+	P->elog = elog;
+	P->jsonl = jsonl;
+	P->bufcap = 64 * 1024;
+	P->buf = malloc(P->bufcap);
+	P->aux_ws = cd_ws_new(L->model);
+	if (!P->buf || !P->aux_ws) {
+		cdd_pub_free(P);
+		return -ENOMEM;
+	}
+	P->status_period_ns = (int64_t)(1e9 / P->cfg->lcm.status_hz);
+	P->last_status_t_ns = INT64_MIN;
+	cdd_hist_reset(&P->wake);
+	cdd_hist_reset(&P->compute);
+	snprintf(P->cause, sizeof P->cause, "starting");
+	for (int s = 0; s < L->nsensors; s++) {
+		if (P->cfg->ft_bias.mode == CDD_BIAS_AUTO)
+			P->bias_source[s] = "pending";
+		else if (P->cfg->ft_bias.mode == CDD_BIAS_NONE)
+			P->bias_source[s] = "none";
+		else
+			P->bias_source[s] = "config";
+	}
+	P->auto_bias_pending = P->cfg->ft_bias.mode == CDD_BIAS_AUTO && L->nsensors > 0;
+	return 0;
+}
+
+void cdd_pub_free(cdd_pub *P)
+{
+	free(P->buf);
+	P->buf = NULL;
+	if (P->aux_ws)
+		cd_ws_free(P->aux_ws);
+	P->aux_ws = NULL;
+}
+
+/* One encoded message to every sink. */
+static void emit(cdd_pub *P, const char *channel, int len, int64_t utime)
+{
+	if (len < 0) {
+		P->publish_errors++;
+		return;
+	}
+	if (P->lcm && lcm_publish(P->lcm, channel, P->buf, (unsigned)len) != 0)
+		P->publish_errors++;
+	if (P->elog) {
+		lcm_eventlog_event_t ev;
+		ev.eventnum = P->elog_events++;
+		ev.timestamp = utime;
+		ev.channellen = (int32_t)strlen(channel);
+		ev.datalen = len;
+		ev.channel = (char *)channel;
+		ev.data = P->buf;
+		if (lcm_eventlog_write_event(P->elog, &ev) != 0)
+			P->publish_errors++;
+	}
+}
+
+#define ENCODE(P, type, msg) \
+	(type##_encoded_size(msg) > (int)(P)->bufcap ? -1 \
+	 : type##_encode((P)->buf, 0, (int)(P)->bufcap, msg))
+
+static void jnum(FILE *f, double v)
+{
+	if (isfinite(v))
+		fprintf(f, "%.9g", v);
+	else
+		fputs("null", f);
+}
+
+static void jarr(FILE *f, const double *v, int n)
+{
+	fputc('[', f);
+	for (int i = 0; i < n; i++) {
+		if (i)
+			fputc(',', f);
+		jnum(f, v[i]);
+	}
+	fputc(']', f);
+}
+
+static void jstr(FILE *f, const char *s)
+{
+	fputc('"', f);
+	for (; *s; s++) {
+		if (*s == '"' || *s == '\\')
+			fputc('\\', f), fputc(*s, f);
+		else if ((unsigned char)*s < 0x20)
+			fprintf(f, "\\u%04x", *s);
+		else
+			fputc(*s, f);
+	}
+	fputc('"', f);
+}
+
+static double secs(int64_t t_ns)
+{
+	return (double)t_ns * 1e-9;
+}
+
+static void publish_residual(cdd_pub *P, const cdd_record *r)
+{
+	const cdd_loop *L = P->L;
+	int nj = L->njoints, ns = L->nsensors;
+	contactd_residual_t m;
+	char *jn[CD_MAX_JOINTS], *sn[CD_MAX_SENSORS];
+	int8_t jv[CD_MAX_JOINTS], sv[CD_MAX_SENSORS];
+	double rs[CD_MAX_SENSORS][6], rb[CD_MAX_SENSORS][6], ms[CD_MAX_SENSORS][6];
+	double *rsp[CD_MAX_SENSORS], *rbp[CD_MAX_SENSORS], *msp[CD_MAX_SENSORS];
+	int64_t age[CD_MAX_SENSORS];
+	double q[CD_MAX_JOINTS], qd[CD_MAX_JOINTS], tau[CD_MAX_JOINTS], rj[CD_MAX_JOINTS];
+	for (int j = 0; j < nj; j++) {
+		jn[j] = (char *)cd_model_joint_name(P->model, j);
+		jv[j] = (int8_t)(r->joint_valid[j] && r->stepped);
+		q[j] = r->in.q[j];
+		qd[j] = r->in.qd[j];
+		tau[j] = r->in.tau[j];
+		rj[j] = r->out.r_joint[j];
+	}
+	for (int s = 0; s < ns; s++) {
+		sn[s] = (char *)cd_model_sensor_name(P->model, s);
+		sv[s] = (int8_t)(r->sensor_valid[s] && r->stepped);
+		memcpy(rs[s], r->out.r_sensor[s], sizeof rs[s]);
+		memcpy(rb[s], r->out.r_sensor_base[s], sizeof rb[s]);
+		memcpy(ms[s], r->in.wrench[s], sizeof ms[s]);
+		rsp[s] = rs[s];
+		rbp[s] = rb[s];
+		msp[s] = ms[s];
+		age[s] = r->sensor_age_ns[s] < 0 ? -1 : r->sensor_age_ns[s] / 1000;
+	}
+	m.utime = r->t_ns / 1000;
+	m.tick = r->tick;
+	m.dt = r->dt;
+	m.state = r->state;
+	m.njoints = nj;
+	m.joint_names = jn;
+	m.joint_residual = rj;
+	m.q = q;
+	m.qd = qd;
+	m.tau = tau;
+	m.joint_valid = jv;
+	m.nsensors = ns;
+	m.sensor_names = sn;
+	m.residual_sensor = rsp;
+	m.residual_base = rbp;
+	m.measured = msp;
+	m.sensor_age_us = age;
+	m.sensor_valid = sv;
+	emit(P, P->cfg->lcm.ch_residual, ENCODE(P, contactd_residual_t, &m), m.utime);
+	P->residuals_sent++;
+
+	FILE *f = P->jsonl;
+	if (!f)
+		return;
+	fprintf(f, "{\"type\":\"residual\",\"t\":%.6f,\"tick\":%" PRId64 ",\"state\":\"%s\",\"dt\":",
+		secs(r->t_ns), r->tick, cdd_state_name(r->state));
+	jnum(f, r->dt);
+	fputs(",\"joints\":{\"names\":[", f);
+	for (int j = 0; j < nj; j++)
+		fprintf(f, "%s\"%s\"", j ? "," : "", jn[j]);
+	fputs("],\"r\":", f);
+	jarr(f, rj, nj);
+	fputs(",\"q\":", f);
+	jarr(f, q, nj);
+	fputs(",\"qd\":", f);
+	jarr(f, qd, nj);
+	fputs(",\"tau\":", f);
+	jarr(f, tau, nj);
+	fputs(",\"valid\":[", f);
+	for (int j = 0; j < nj; j++)
+		fprintf(f, "%s%s", j ? "," : "", jv[j] ? "true" : "false");
+	fputs("]},\"sensors\":[", f);
+	for (int s = 0; s < ns; s++) {
+		fprintf(f, "%s{\"name\":\"%s\",\"r\":", s ? "," : "", sn[s]);
+		jarr(f, rs[s], 6);
+		fputs(",\"r_base\":", f);
+		jarr(f, rb[s], 6);
+		fputs(",\"w\":", f);
+		jarr(f, ms[s], 6);
+		fprintf(f, ",\"age_us\":%" PRId64 ",\"valid\":%s}", age[s], sv[s] ? "true" : "false");
+	}
+	fputs("]}\n", f);
+}
+
+void cdd_pub_status(cdd_pub *P, int64_t t_ns, bool final)
+{
+	const cdd_loop *L = P->L;
+	const cdd_record *r = &P->last;
+	int nb = L->nbuses, ns = L->nsensors;
+	contactd_status_t m;
+	memset(&m, 0, sizeof m);
+	char *bn[CDD_MAX_BUSES], *bs[CDD_MAX_BUSES], *sn[CD_MAX_SENSORS], *src[CD_MAX_SENSORS];
+	int64_t bf[CDD_MAX_BUSES], bd[CDD_MAX_BUSES], be[CDD_MAX_BUSES], bb[CDD_MAX_BUSES];
+	double bl[CDD_MAX_BUSES];
+	int8_t stale[CD_MAX_SENSORS];
+	int64_t age[CD_MAX_SENSORS];
+	for (int b = 0; b < nb; b++) {
+		bn[b] = (char *)P->cfg->bus[b].name;
+		bs[b] = (char *)(r->bus[b].state < 0 ? "offline" : cd_bus_state_name((cd_bus_state)r->bus[b].state));
+		bf[b] = (int64_t)r->bus[b].frames;
+		bd[b] = (int64_t)r->bus[b].drops;
+		be[b] = (int64_t)r->bus[b].errors;
+		bb[b] = (int64_t)r->bus[b].bad;
+		bl[b] = 100.0 * L->bus_load[b];
+	}
+	for (int s = 0; s < ns; s++) {
+		sn[s] = (char *)cd_model_sensor_name(P->model, s);
+		stale[s] = (int8_t)!r->sensor_valid[s];
+		age[s] = r->sensor_age_ns[s] < 0 ? -1 : r->sensor_age_ns[s] / 1000;
+		src[s] = (char *)P->bias_source[s];
+	}
+	int jstale = 0;
+	for (int j = 0; j < L->njoints; j++)
+		jstale += !r->joint_valid[j];
+	int8_t state = final ? CDD_STATE_STOPPED : (P->have_last ? r->state : CDD_STATE_INIT);
+	m.utime = t_ns / 1000;
+	m.tick = P->have_last ? r->tick + 1 : 0;
+	m.state = state;
+	m.state_name = (char *)cdd_state_name(state);
+	m.cause = final ? (char *)"shutdown" : P->cause;
+	m.transition_tick = P->transition_tick;
+	m.transitions = P->transitions + (final ? 1 : 0);
+	m.is_transition = final;
+	m.rate_hz = L->rate_hz;
+	m.realtime = L->rt_active;
+	m.memory_locked = L->mem_locked;
+	m.overruns = (int64_t)r->overruns;
+	m.wake_p50_ns = cdd_hist_quantile(&P->wake, 0.5);
+	m.wake_p99_ns = cdd_hist_quantile(&P->wake, 0.99);
+	m.wake_p999_ns = cdd_hist_quantile(&P->wake, 0.999);
+	m.wake_max_ns = P->wake.count ? P->wake.max : 0;
+	m.compute_p50_ns = cdd_hist_quantile(&P->compute, 0.5);
+	m.compute_p99_ns = cdd_hist_quantile(&P->compute, 0.99);
+	m.compute_max_ns = P->compute.count ? P->compute.max : 0;
+	m.ring_drops = (int64_t)cdd_ring_drops(&L->ring);
+	m.publish_errors = (int64_t)P->publish_errors;
+	m.observer_resets = (int64_t)r->observer_resets;
+	m.nbuses = nb;
+	m.bus_names = bn;
+	m.bus_state = bs;
+	m.bus_frames = bf;
+	m.bus_drops = bd;
+	m.bus_errors = be;
+	m.bus_bad_frames = bb;
+	m.bus_load_pct = bl;
+	m.nsensors = ns;
+	m.sensor_names = sn;
+	m.sensor_stale = stale;
+	m.sensor_age_us = age;
+	m.bias_source = src;
+	m.joints_stale = jstale;
+	m.commands_received = (int64_t)P->commands_received;
+	m.commands_rejected = (int64_t)P->commands_rejected;
+	emit(P, P->cfg->lcm.ch_status, ENCODE(P, contactd_status_t, &m), m.utime);
+	P->status_sent++;
+
+	FILE *f = P->jsonl;
+	if (!f)
+		return;
+	fprintf(f, "{\"type\":\"status\",\"t\":%.6f,\"tick\":%" PRId64 ",\"state\":\"%s\",\"cause\":",
+		secs(t_ns), m.tick, m.state_name);
+	jstr(f, m.cause);
+	fprintf(f, ",\"transitions\":%" PRId64 ",\"overruns\":%" PRId64 ",\"ring_drops\":%" PRId64
+		",\"observer_resets\":%" PRId64 ",\"step_errors\":%" PRIu64 ",\"unmapped_frames\":%" PRIu64
+		",\"buses\":[", m.transitions, m.overruns, m.ring_drops, m.observer_resets,
+		r->step_errors, r->unmapped_frames);
+	for (int b = 0; b < nb; b++)
+		fprintf(f, "%s{\"name\":\"%s\",\"state\":\"%s\",\"frames\":%" PRId64 ",\"drops\":%" PRId64
+			",\"errors\":%" PRId64 ",\"bad\":%" PRId64 ",\"load_pct\":%.2f}", b ? "," : "",
+			bn[b], bs[b], bf[b], bd[b], be[b], bb[b], bl[b]);
+	fputs("],\"sensors\":[", f);
+	for (int s = 0; s < ns; s++)
+		fprintf(f, "%s{\"name\":\"%s\",\"stale\":%s,\"age_us\":%" PRId64 ",\"bias\":\"%s\"}",
+			s ? "," : "", sn[s], stale[s] ? "true" : "false", age[s], src[s]);
+	fprintf(f, "],\"joints_stale\":%d}\n", jstale);
+}
+
+static void publish_transition(cdd_pub *P, const cdd_record *r)
+{
+	const char *jn[CD_MAX_JOINTS], *sn[CD_MAX_SENSORS];
+	for (int j = 0; j < P->L->njoints; j++)
+		jn[j] = cd_model_joint_name(P->model, j);
+	for (int s = 0; s < P->L->nsensors; s++)
+		sn[s] = cd_model_sensor_name(P->model, s);
+	cdd_health_cause_text(&r->tr, jn, sn, P->cause, sizeof P->cause);
+	P->transitions++;
+	P->transition_tick = r->tick;
+	if (P->jsonl) {
+		fprintf(P->jsonl, "{\"type\":\"transition\",\"t\":%.6f,\"tick\":%" PRId64
+			",\"from\":\"%s\",\"to\":\"%s\",\"cause\":", secs(r->t_ns), r->tick,
+			cdd_state_name(r->tr.from), cdd_state_name(r->tr.to));
+		jstr(P->jsonl, P->cause);
+		fputs("}\n", P->jsonl);
+	}
+	if (P->verbose)
+		fprintf(stderr, "contactd: %s -> %s at tick %" PRId64 ": %s\n", cdd_state_name(r->tr.from),
+			cdd_state_name(r->tr.to), r->tick, P->cause);
+	/* The status message carries the transition at once, not at the next 10 Hz slot. */
+	cdd_pub_status(P, r->t_ns, false);
+	P->last_status_t_ns = r->t_ns;
+}
+
+void cdd_pub_ack(cdd_pub *P, int64_t t_ns, int64_t seq, const char *client,
+		     const char *command, bool ok, const char *reason)
+{
+	contactd_ack_t a;
+	a.utime = t_ns / 1000;
+	a.seq = seq;
+	a.client = (char *)client;
+	a.command = (char *)command;
+	a.success = ok;
+	a.reason = (char *)reason;
+	emit(P, P->cfg->lcm.ch_ack, ENCODE(P, contactd_ack_t, &a), a.utime);
+	if (!ok)
+		P->commands_rejected++;
+	if (P->jsonl) {
+		fprintf(P->jsonl, "{\"type\":\"ack\",\"t\":%.6f,\"seq\":%" PRId64 ",\"command\":",
+			secs(t_ns), seq);
+		jstr(P->jsonl, command);
+		fprintf(P->jsonl, ",\"success\":%s,\"reason\":", ok ? "true" : "false");
+		jstr(P->jsonl, reason);
+		fputs("}\n", P->jsonl);
+	}
+}
+
+/* Pending acks: the loop answers with a seq; client and command are remembered here. */
+#define CDD_PENDING 32
+static struct {
+	int64_t seq;
+	char client[64];
+	char command[32];
+} pending[CDD_PENDING];
+
+void cdd_pub_remember(int64_t seq, const char *client, const char *command)
+{
+	int slot = (int)(((uint64_t)seq) % CDD_PENDING);
+	pending[slot].seq = seq;
+	snprintf(pending[slot].client, sizeof pending[slot].client, "%s", client);
+	snprintf(pending[slot].command, sizeof pending[slot].command, "%s", command);
+}
+
+static void answer(cdd_pub *P, int64_t t_ns, int64_t seq, bool ok, const char *reason)
+{
+	int slot = (int)(((uint64_t)seq) % CDD_PENDING);
+	const char *client = pending[slot].seq == seq ? pending[slot].client : "";
+	const char *command = pending[slot].seq == seq ? pending[slot].command : "";
+	cdd_pub_ack(P, t_ns, seq, client, command, ok, reason);
+}
+
+static const char *cmd_reason(int code)
+{
+	switch (code) {
+	case CDD_CMD_OK: return "ok";
+	case CDD_CMD_EMOVING: return "refused: robot moving";
+	case CDD_CMD_ECONTACT: return "refused: contact active";
+	case CDD_CMD_ESTATE: return "refused: daemon not RUNNING (sensor or joint data not valid)";
+	case CDD_CMD_EBUSY: return "refused: a tare is already in progress";
+	case CDD_CMD_EINVAL: return "refused: invalid target";
+	case CDD_CMD_ERESIDUAL: return "refused: joint residuals indicate an external force";
+	default: return "failed";
+	}
+}
+
+/* Expected device reading at rest at q: the wrench the sensor carries (n̄ of its
+ * virtual joint at q, q̇ = 0) taken back through the device convention:
+ * τ_s = sign R_dev w  ⇒  w = sign R_devᵀ τ_s. */
+static int expected_reading(cdd_pub *P, int s, const double *q, double w[6])
+{
+	const cdd_config *c = P->cfg;
+	const char *name = cd_model_sensor_name(P->model, s);
+	int k = -1;
+	for (int i = 0; i < c->nsensor_conv; i++)
+		if (!strcmp(c->sensor_conv[i].name, name))
+			k = i;
+	if (k < 0)
+		return -ENOENT;
+	double nbar[CD_MAX_COORDS], qd[CD_MAX_JOINTS] = { 0 };
+	if (cd_nbar(P->model, P->aux_ws, q, qd, nbar) != 0)
+		return -EINVAL;
+	int c0 = cd_model_sensor_coord(P->model, s);
+	const double *R = c->sensor_conv[k].R;
+	double sg = c->sensor_conv[k].sign;
+	if (cd_model_sensor_dof(P->model, s) == 6) {
+		for (int blk = 0; blk < 2; blk++)
+			for (int i = 0; i < 3; i++)
+				w[3 * blk + i] = sg * (R[0 + i] * nbar[c0 + 3 * blk + 0] +
+						       R[3 + i] * nbar[c0 + 3 * blk + 1] +
+						       R[6 + i] * nbar[c0 + 3 * blk + 2]);
+	} else {
+		memset(w, 0, 6 * sizeof(double));
+		w[0] = sg * nbar[c0];
+	}
+	return 0;
+}
+
+static void handle_tare_results(cdd_pub *P)
+{
+	cdd_tare_result t;
+	while (cdd_ring_pop(&P->L->tare, &t) == 0) {
+		double exp_w[6];
+		int64_t tn = P->have_last ? P->last.t_ns : 0;
+		if (expected_reading(P, t.sensor, t.mean_q, exp_w) != 0) {
+			snprintf(P->log_note, sizeof P->log_note, "tare of %s: cannot predict its reading",
+				 cd_model_sensor_name(P->model, t.sensor));
+			if (t.seq >= 0)
+				answer(P, tn, t.seq, false, "failed: cannot predict the sensor's load from the model");
+			continue;
+		}
+		cdd_command c;
+		memset(&c, 0, sizeof c);
+		c.seq = t.seq;
+		c.kind = CDD_CMD_SET_OFFSET;
+		c.sensor = t.sensor;
+		for (int k = 0; k < 6; k++)
+			c.offset[k] = exp_w[k] - t.mean_w[k];
+		if (cdd_ring_push(&P->L->cmd, &c) != 0) {
+			if (t.seq >= 0)
+				answer(P, tn, t.seq, false, "failed: command queue full");
+			continue;
+		}
+		P->bias_source[t.sensor] = t.seq >= 0 ? "tare" : "auto";
+		snprintf(P->log_note, sizeof P->log_note,
+			 "%s bias of %s from %lld samples at rest: correction [%.3f %.3f %.3f N, %.4f %.4f %.4f Nm]",
+			 t.seq >= 0 ? "tare" : "auto", cd_model_sensor_name(P->model, t.sensor),
+			 (long long)t.samples, c.offset[0], c.offset[1], c.offset[2], c.offset[3],
+			 c.offset[4], c.offset[5]);
+		if (P->verbose)
+			fprintf(stderr, "contactd: %s\n", P->log_note);
+		if (t.seq >= 0 && t.last)
+			answer(P, tn, t.seq, true, "ok: bias measured at rest");
+		if (t.seq == CDD_SEQ_AUTO && P->auto_bias_left > 0)
+			P->auto_bias_left--;
+	}
+}
+
+int cdd_pub_consume(cdd_pub *P)
+{
+	int n = 0;
+	const cdd_record *r;
+	while ((r = cdd_ring_peek(&P->L->ring)) != NULL) {
+		P->records++;
+		if (r->wake_ns || r->compute_ns) {
+			cdd_hist_add(&P->wake, r->wake_ns);
+			cdd_hist_add(&P->compute, r->compute_ns);
+		}
+		if (r->has_transition)
+			memcpy(&P->last, r, sizeof P->last), P->have_last = true, publish_transition(P, r);
+		if (r->stepped && r->tick % P->cfg->lcm.residual_decimation == 0)
+			publish_residual(P, r);
+		if (r->cmd_seq >= 0 && r->cmd_kind != CDD_CMD_SET_OFFSET)
+			answer(P, r->t_ns, r->cmd_seq, r->cmd_code == CDD_CMD_OK, cmd_reason(r->cmd_code));
+		if (r->cmd_seq == CDD_SEQ_AUTO && r->cmd_code != CDD_CMD_OK)
+			P->auto_bias_started = false;   /* refused or interrupted: try again at rest */
+		memcpy(&P->last, r, sizeof P->last);
+		P->have_last = true;
+		if (P->last_status_t_ns == INT64_MIN || r->t_ns - P->last_status_t_ns >= P->status_period_ns) {
+			cdd_pub_status(P, r->t_ns, false);
+			P->last_status_t_ns = r->t_ns;
+		}
+		/* Start-up auto bias: once the daemon is RUNNING and the robot is at rest. */
+		if (P->auto_bias_pending && !P->auto_bias_started && r->state == CDD_STATE_RUNNING) {
+			int still = 1;
+			for (int j = 0; j < P->L->njoints; j++)
+				if (fabs(r->in.qd[j]) > P->cfg->ft_bias.max_qd)
+					still = 0;
+			if (still) {
+				cdd_command c;
+				memset(&c, 0, sizeof c);
+				c.seq = CDD_SEQ_AUTO;
+				c.kind = CDD_CMD_TARE;
+				c.sensor = -1;
+				if (cdd_ring_push(&P->L->cmd, &c) == 0) {
+					P->auto_bias_started = true;
+					P->auto_bias_left = P->L->nsensors;
+				}
+			}
+		}
+		cdd_ring_release(&P->L->ring);
+		n++;
+	}
+	handle_tare_results(P);
+	if (P->auto_bias_started && P->auto_bias_left == 0)
+		P->auto_bias_pending = false;
+	return n;
+}

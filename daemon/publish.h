@@ -1,0 +1,79 @@
+/* The non-real-time side: consumes the loop's records and publishes them (LCM
+ * live, and/or an LCM event log and a JSON-lines file), answers commands, turns
+ * tare results into bias corrections. Runs in the LCM thread (live) or inline
+ * after the ticks (offline). Allocates only in cdd_pub_init.
+ *
+ * JSON lines (--output): one object per published message, keys in fixed order:
+ *   {"type":"residual","t":SEC,"tick":N,"state":"RUNNING","dt":S,
+ *    "joints":{"names":[..],"r":[..],"q":[..],"qd":[..],"tau":[..],"valid":[..]},
+ *    "sensors":[{"name":..,"r":[6],"r_base":[6],"w":[6],"age_us":N,"valid":B},..]}
+ *   {"type":"status",...}  (the status_t fields)
+ *   {"type":"transition","t":..,"tick":..,"from":..,"to":..,"cause":".."}
+ *   {"type":"ack",...}
+ * r = [f; m] in the sensor frame, r_base in the base frame (moment about the base
+ * origin), w = device reading (device frame and convention, bias removed).
+ */
+#ifndef CONTACTD_DAEMON_PUBLISH_H
+#define CONTACTD_DAEMON_PUBLISH_H
+
+#include <stdio.h>
+#include <lcm/lcm.h>
+#include <lcm/eventlog.h>
+
+#include "daemon/hist.h"
+#include "daemon/loop.h"
+
+typedef struct {
+	cdd_loop *L;
+	const cdd_config *cfg;
+	const cd_model *model;
+	lcm_t *lcm;                 /* live publishing (NULL: none) */
+	lcm_eventlog_t *elog;       /* LCM event log output (NULL: none) */
+	FILE *jsonl;                /* JSON lines output (NULL: none) */
+	int64_t elog_events;
+
+	unsigned char *buf;         /* encode buffer */
+	size_t bufcap;
+	cd_ws *aux_ws;              /* scratch for the auto-bias model computation */
+
+	cdd_record last;            /* newest record seen */
+	bool have_last;
+	int64_t last_status_t_ns;
+	int64_t status_period_ns;
+	cdd_hist wake, compute;     /* from the records */
+	uint64_t records, residuals_sent, status_sent, publish_errors;
+	uint64_t commands_received, commands_rejected;
+	char cause[256];
+	int64_t transitions;
+	int64_t transition_tick;
+	const char *bias_source[CD_MAX_SENSORS];
+	bool auto_bias_pending;     /* start-up auto bias requested, not done yet */
+	bool auto_bias_started;
+	int auto_bias_left;         /* sensors still to receive their offset */
+	char log_note[512];         /* last non-RT warning (auto bias, tare), for stderr */
+	bool verbose;
+} cdd_pub;
+
+/* Prepares the publisher. Any of lcm/elog/jsonl may be NULL. Returns 0 or -ENOMEM. */
+int cdd_pub_init(cdd_pub *P, cdd_loop *L, lcm_t *lcm, lcm_eventlog_t *elog, FILE *jsonl);
+void cdd_pub_free(cdd_pub *P);
+
+/* Consumes every queued record (and tare result). Returns the number of records. */
+int cdd_pub_consume(cdd_pub *P);
+
+/* Publishes a status message now (final = the STOPPED status at shutdown), with
+ * utime t_ns (frames' clock). */
+void cdd_pub_status(cdd_pub *P, int64_t t_ns, bool final);
+
+/* Subscribes to the command channel (live, cfg->commands any value: a disabled
+ * channel answers every command with a refusal). Returns 0 or -EIO. */
+int cdd_pub_subscribe_commands(cdd_pub *P);
+
+/* Publishes one ack (LCM, and the JSON lines when set). Counts refusals. */
+void cdd_pub_ack(cdd_pub *P, int64_t t_ns, int64_t seq, const char *client,
+		 const char *command, bool ok, const char *reason);
+
+/* Remembers client and command of a command handed to the loop, for its ack. */
+void cdd_pub_remember(int64_t seq, const char *client, const char *command);
+
+#endif
