@@ -1,0 +1,59 @@
+/*
+ * core/contact_model.cpp - the localization model from a loaded cd_model:
+ * the one place that reads the core's internal tree (core/model.hpp) for
+ * the contact code.
+ */
+#include <vector>
+
+#include "core/localize.hpp"
+#include "core/model.hpp"
+
+namespace cd {
+namespace loc {
+
+int build_from_model(const cd_model &m, Model *out, char *err, size_t errlen)
+{
+    std::vector<int> node_parent, link_node, link_segment, seg_parent, seg_dof, seg_node, joint_node,
+        joint_prismatic;
+    std::vector<Pose> link_in_node;
+    std::vector<Vec3> joint_axis;
+    for (const Node &n : m.nodes)
+        node_parent.push_back(n.parent);
+    for (const Link &l : m.links) {
+        link_node.push_back(l.node);
+        link_in_node.push_back(l.in_node);
+        link_segment.push_back(l.segment);
+    }
+    for (const Sensor &s : m.sensors) {
+        seg_parent.push_back(s.parent);
+        seg_dof.push_back(s.kind == CD_SENSOR_FT6 ? 6 : 1);
+        seg_node.push_back(s.node);
+    }
+    for (int j = 0; j < m.n; j++) {
+        const Node &n = m.nodes[m.joint_node[j]];
+        joint_node.push_back(m.joint_node[j]);
+        joint_axis.push_back(n.axis);
+        joint_prismatic.push_back(n.kind == NodeKind::Prismatic);
+    }
+    Desc d;
+    d.nnodes = (int)node_parent.size();
+    d.node_parent = node_parent.data();
+    d.nlinks = (int)link_node.size();
+    d.link_node = link_node.data();
+    d.link_in_node = link_in_node.data();
+    d.link_segment = link_segment.data();
+    d.nsegments = (int)seg_parent.size();
+    d.seg_parent = seg_parent.data();
+    d.seg_dof = seg_dof.data();
+    d.seg_node = seg_node.data();
+    d.nshapes = (int)m.shapes.size();
+    d.shapes = m.shapes.data();
+    d.njoints = m.n;
+    d.joint_node = joint_node.data();
+    d.joint_axis = joint_axis.data();
+    d.joint_prismatic = joint_prismatic.data();
+    return build(d, m.contact, out, err, errlen);
+}
+
+} // namespace loc
+} // namespace cd

@@ -1,0 +1,53 @@
+/*
+ * core/detect.cpp - hysteresis detection per segment.
+ */
+#include "core/detect.hpp"
+
+#include <cmath>
+
+namespace cd {
+namespace det {
+
+bool update(const cd_segment_contact_cfg &cfg, SegmentState *s, int segment, double force_norm,
+            double moment_norm, uint64_t tick, cd_contact_event *ev)
+{
+    const bool above = force_norm > cfg.force_on || moment_norm > cfg.moment_on;
+    const bool below = force_norm < cfg.force_off && moment_norm < cfg.moment_off;
+    bool changed = false;
+    if (!s->active) {
+        s->count = above ? s->count + 1 : 0;
+        if (s->count >= cfg.on_ticks) {
+            s->active = true;
+            s->count = 0;
+            s->since_tick = tick;
+            changed = true;
+        }
+    } else {
+        s->count = below ? s->count + 1 : 0;
+        if (s->count >= cfg.off_ticks) {
+            s->active = false;
+            s->count = 0;
+            changed = true;
+        }
+    }
+    if (changed) {
+        ev->tick = tick;
+        ev->segment = segment;
+        ev->kind = s->active ? CD_CONTACT_EVENT_DETECT : CD_CONTACT_EVENT_RELEASE;
+        ev->force_norm = force_norm;
+        ev->moment_sensor_norm = moment_norm;
+    }
+    return changed;
+}
+
+uint32_t significant_joints(int n, const double *r, const double *threshold)
+{
+    uint32_t mask = 0;
+    for (int j = 0; j < n && j < 32; j++)
+        if (std::fabs(r[j]) > threshold[j])
+            mask |= 1u << j;
+    return mask;
+}
+
+} // namespace det
+} // namespace cd
