@@ -1,0 +1,161 @@
+#include "tests/sim/can_out.hpp"
+
+#include <cmath>
+#include <cstring>
+
+namespace sim {
+
+static std::string dir_of(const std::string& f) {
+  size_t s = f.rfind('/');
+  return s == std::string::npos ? std::string(".") : f.substr(0, s);
+}
+
+CanOut::CanOut(const std::string& mapping, const Rig& rig, const Model& model) {
+  YNode root = YNode::load(mapping);
+  root.only({"dbc", "buses", "counters", "joints", "ft"});
+  std::string dbc = root.at("dbc").str();
+  if (dbc[0] != '/') dbc = dir_of(mapping) + "/" + dbc;
+  char err[512];
+  if (cd_dbc_load(&db_, dbc.c_str(), err, sizeof err) < 0)
+    throw Error(root.at("dbc").where() + ": " + err);
+  try {
+    const YNode& buses = root.at("buses");
+    if (buses.kind != YNode::Map) buses.reject("a mapping MESSAGE: iface");
+    for (auto& e : buses.map) {
+      const cd_dbc_message* m = cd_dbc_find_message(&db_, e.first.c_str());
+      if (!m) throw Error(e.second.where() + ": key '" + e.second.path + "': no message '" + e.first + "' in " + dbc);
+      const std::string& ifn = e.second.str();
+      if (ifn.empty() || ifn.size() >= CD_IFNAME_MAX) e.second.reject("an interface name shorter than 16");
+      msgs_.push_back({m, ifn, -1});
+    }
+    auto msg_index = [&](const YNode& n) {
+      for (size_t i = 0; i < msgs_.size(); i++)
+        if (n.str() == msgs_[i].m->name) return (int)i;
+      n.reject("a message listed under buses:");
+    };
+    auto sig = [&](int mi, const YNode& n) {
+      const cd_dbc_signal* s = cd_dbc_find_signal(&db_, msgs_[mi].m, n.str().c_str());
+      if (!s) n.reject(std::string("a signal of message ") + msgs_[mi].m->name);
+      return Sig{mi, (int)(s - cd_dbc_signals(&db_, msgs_[mi].m))};
+    };
+    if (const YNode* c = root.get("counters"))
+      for (auto& e : c->map) {
+        YNode key = e.second;
+        key.scalar = e.first;
+        int mi = msg_index(key);
+        msgs_[mi].counter = sig(mi, e.second).idx;
+      }
+    const YNode& js = root.at("joints");
+    joints_.resize(model.ndof());
+    std::vector<bool> seen(model.ndof(), false);
+    for (auto& e : js.map) {
+      int d = model.dof_index(e.first);
+      if (d < 0) throw Error(e.second.where() + ": key '" + e.second.path + "': not an actuated joint of the rig");
+      e.second.only({"message", "pos", "vel", "tau"});
+      int mi = msg_index(e.second.at("message"));
+      joints_[d] = {sig(mi, e.second.at("pos")), sig(mi, e.second.at("vel")), sig(mi, e.second.at("tau"))};
+      seen[d] = true;
+    }
+    for (int d = 0; d < model.ndof(); d++)
+      if (!seen[d]) throw Error(js.where() + ": joint '" + model.dof_names()[d] + "' has no signals");
+    const YNode& fs = root.at("ft");
+    fts_.resize(rig.sensors.size());
+    std::vector<bool> fseen(rig.sensors.size(), false);
+    for (auto& e : fs.map) {
+      size_t s = 0;
+      while (s < rig.sensors.size() && rig.sensors[s].name != e.first) s++;
+      if (s == rig.sensors.size())
+        throw Error(e.second.where() + ": key '" + e.second.path + "': not a sensor of the rig");
+      e.second.only({"message", "gauges", "zero", "bias", "calibration"});
+      int mi = msg_index(e.second.at("message"));
+      const YNode& g = e.second.at("gauges");
+      if (g.kind != YNode::Seq || g.items.size() != 6) g.reject("six gauge signal names");
+      Ft f;
+      for (int i = 0; i < 6; i++) f.g[i] = sig(mi, g.items[i]);
+      auto z = e.second.at("zero").nums(6), b = e.second.at("bias").nums(6);
+      const YNode& C = e.second.at("calibration");
+      if (C.kind != YNode::Seq || C.items.size() != 6) C.reject("six rows of six numbers");
+      Mat6 M;
+      for (int r = 0; r < 6; r++) {
+        auto row = C.items[r].nums(6);
+        for (int c = 0; c < 6; c++) M(r, c) = row[c];
+      }
+      Eigen::FullPivLU<Mat6> lu(M);
+      if (!lu.isInvertible()) C.reject("an invertible calibration matrix");
+      f.Cinv = lu.inverse();
+      for (int i = 0; i < 6; i++) {
+        f.zero[i] = z[i];
+        f.bias[i] = b[i];
+      }
+      fts_[s] = f;
+      fseen[s] = true;
+    }
+    for (size_t s = 0; s < rig.sensors.size(); s++) {
+      if (!fseen[s]) throw Error(fs.where() + ": sensor '" + rig.sensors[s].name + "' has no gauges");
+      if (rig.sensors[s].dim != 6) throw Error(fs.where() + ": sensor '" + rig.sensors[s].name + "': only 6-axis sensors are encoded");
+    }
+  } catch (...) {
+    cd_dbc_free(&db_);
+    throw;
+  }
+  values_.resize(msgs_.size());
+  for (size_t i = 0; i < msgs_.size(); i++) values_[i].assign(msgs_[i].m->n_signals, 0.0);
+}
+
+CanOut::~CanOut() { cd_dbc_free(&db_); }
+
+void CanOut::put(const Sig& s, double v) {
+  const cd_dbc_signal& sg = cd_dbc_signals(&db_, msgs_[s.msg].m)[s.idx];
+  // A value beyond the signal's range saturates, as a real device's field does.
+  if (!(sg.min == 0 && sg.max == 0)) {
+    if (v > sg.max) { v = sg.max; saturated++; }
+    if (v < sg.min) { v = sg.min; saturated++; }
+  }
+  values_[s.msg][s.idx] = v;
+}
+
+void CanOut::frames(const Tick& t, std::vector<cd_frame>& out, std::vector<std::string>& ifaces) {
+  for (auto& v : values_) std::fill(v.begin(), v.end(), 0.0);
+  for (size_t m = 0; m < msgs_.size(); m++)
+    if (msgs_[m].counter >= 0) values_[m][msgs_[m].counter] = (double)(t.k & 0xFF);
+  for (size_t d = 0; d < joints_.size(); d++) {
+    put(joints_[d].pos, t.q_meas[d]);
+    put(joints_[d].vel, t.qd_meas[d]);
+    put(joints_[d].tau, t.tau_meas[d]);
+  }
+  for (size_t s = 0; s < fts_.size(); s++) {
+    Vec6 g = fts_[s].Cinv * (t.ft_reading[s] + fts_[s].bias) + fts_[s].zero;
+    for (int i = 0; i < 6; i++) put(fts_[s].g[i], std::round(g[i]));
+  }
+  out.clear();
+  ifaces.clear();
+  for (size_t m = 0; m < msgs_.size(); m++) {
+    cd_frame f;
+    memset(&f, 0, sizeof f);
+    int rc = cd_dbc_encode(msgs_[m].m, &db_, values_[m].data(), true, &f);
+    if (rc < 0) throw Error(std::string("tick ") + std::to_string(t.k) + ": cannot encode " + msgs_[m].m->name);
+    f.t_ns = t0_ns + (int64_t)std::llround(t.t * 1e9) + latency_ns;
+    out.push_back(f);
+    ifaces.push_back(msgs_[m].iface);
+  }
+}
+
+void CanOut::tick(const Tick& t, std::string& out) {
+  std::vector<cd_frame> fr;
+  std::vector<std::string> ifs;
+  frames(t, fr, ifs);
+  char buf[CD_CANDUMP_LINE_MAX];
+  for (size_t i = 0; i < fr.size(); i++) {
+    int n = cd_candump_format(&fr[i], ifs[i].c_str(), buf, sizeof buf);
+    if (n < 0) throw Error("cannot format frame of " + std::string(msgs_[i].m->name));
+    out.append(buf, (size_t)n);
+    frames_written++;
+  }
+}
+
+std::string CanOut::summary() const {
+  return std::to_string(frames_written) + " frames on " + std::to_string(msgs_.size()) + " buses, " +
+         std::to_string(saturated) + " saturated values";
+}
+
+}  // namespace sim

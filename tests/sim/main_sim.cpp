@@ -1,0 +1,93 @@
+// contactd-sim: runs a scenario and writes what the rig's buses would carry
+// (candump log through the rig's DBC) with the ground truth beside it.
+#include <sys/stat.h>
+
+#include <cerrno>
+#include <cstdio>
+#include <cstring>
+#include <memory>
+#include <string>
+
+#include "tests/sim/can_out.hpp"
+#include "tests/sim/sim.hpp"
+#include "tests/sim/sim_io.hpp"
+
+static void usage() {
+  fprintf(stderr,
+          "usage: contactd-sim SCENARIO.yaml [--out DIR] [--no-can] [--no-samples] [--can-map FILE]\n"
+          "  writes DIR/meta.json, DIR/truth.jsonl (ground truth per tick),\n"
+          "  DIR/samples.jsonl (sensor values in SI) and DIR/can.log (candump, rig DBC).\n"
+          "  DIR defaults to build/scenarios/<scenario name>; FILE (signal layout and F/T\n"
+          "  calibration) to tests/sim/rig_can.yaml.\n");
+}
+
+static int mkdirs(const std::string& d) {
+  for (size_t i = 1; i <= d.size(); i++)
+    if (i == d.size() || d[i] == '/') {
+      std::string p = d.substr(0, i);
+      if (mkdir(p.c_str(), 0755) && errno != EEXIST) return -errno;
+    }
+  return 0;
+}
+
+int main(int argc, char** argv) {
+  std::string scen, out, canmap = "tests/sim/rig_can.yaml";
+  bool can = true, samples = true;
+  for (int i = 1; i < argc; i++) {
+    std::string a = argv[i];
+    if (a == "--out" && i + 1 < argc) out = argv[++i];
+    else if (a == "--no-can") can = false;
+    else if (a == "--can-map" && i + 1 < argc) canmap = argv[++i];
+    else if (a == "--no-samples") samples = false;
+    else if (a == "-h" || a == "--help") { usage(); return 0; }
+    else if (a[0] == '-') { fprintf(stderr, "contactd-sim: unknown option '%s'\n", a.c_str()); usage(); return 2; }
+    else if (scen.empty()) scen = a;
+    else { usage(); return 2; }
+  }
+  if (scen.empty()) { usage(); return 2; }
+  try {
+    sim::Scenario sc = sim::Scenario::load(scen);
+    if (out.empty()) out = "build/scenarios/" + sc.name;
+    if (int e = mkdirs(out)) { fprintf(stderr, "contactd-sim: %s: %s\n", out.c_str(), strerror(-e)); return 1; }
+    sim::Simulator s(sc);
+    std::unique_ptr<sim::CanOut> co;
+    if (can) co.reset(new sim::CanOut(canmap, sc.rig, s.nominal()));
+    auto open = [&](const char* name) {
+      std::string p = out + "/" + name;
+      FILE* f = fopen(p.c_str(), "w");
+      if (!f) throw sim::Error(p + ": cannot create: " + strerror(errno));
+      return f;
+    };
+    FILE* fm = open("meta.json");
+    fputs(sim::meta_json(s).c_str(), fm);
+    fclose(fm);
+    FILE* ft = open("truth.jsonl");
+    FILE* fs = samples ? open("samples.jsonl") : nullptr;
+    FILE* fc = can ? open("can.log") : nullptr;
+    sim::Tick t;
+    std::string lines;
+    long n = s.ticks();
+    for (long k = 0; k < n; k++) {
+      s.step(t);
+      fputs(sim::truth_line(s, t).c_str(), ft);
+      if (fs) fputs(sim::samples_line(s, t).c_str(), fs);
+      if (fc) {
+        lines.clear();
+        co->tick(t, lines);
+        fputs(lines.c_str(), fc);
+      }
+    }
+    bool bad = ferror(ft) || (fs && ferror(fs)) || (fc && ferror(fc));
+    fclose(ft);
+    if (fs) fclose(fs);
+    if (fc) fclose(fc);
+    if (bad) { fprintf(stderr, "contactd-sim: write error in %s\n", out.c_str()); return 1; }
+    fprintf(stderr, "contactd-sim: %s: %ld ticks (%.3f s) -> %s%s\n", sc.name.c_str(), n, n / sc.rate_hz,
+            out.c_str(), can ? "" : " (no CAN log)");
+    if (co) fprintf(stderr, "contactd-sim: %s\n", co->summary().c_str());
+  } catch (const std::exception& e) {
+    fprintf(stderr, "contactd-sim: %s\n", e.what());
+    return 1;
+  }
+  return 0;
+}
