@@ -193,7 +193,8 @@ typedef struct {
 int cd_step(const cd_model *m, cd_ws *ws, const cd_input *in, cd_output *out);
 
 /* Pose of link l (0 <= l < cd_model_link_count) in the base frame from the
- * last step's forward kinematics (identity/zero before the first step).
+ * last forward kinematics run on ws (cd_step, or an inspection function
+ * below); identity/zero before the first.
  * Returns 0 or CD_EINVAL. RT-safe. */
 int cd_ws_link_pose(const cd_ws *ws, int link, double R[9], double p[3]);
 

@@ -11,6 +11,7 @@ void kinematics(const cd_model &m, cd_ws &ws, const double *q, const double *qd)
         ws.q[j] = q[j];
         ws.qd[j] = qd[j];
     }
+    ws.have_pose = true;
     NodeState &r = ws.ns[0];
     r.X = Pose();
     r.X0 = Pose();

@@ -207,7 +207,6 @@ extern "C" int cd_step(const cd_model *mp, cd_ws *ws, const cd_input *in, cd_out
                 out->sensor_R[s][3 * i + k] = X0.R(i, k);
         }
     }
-    ws->have_pose = true;
     return 0;
 }
 
