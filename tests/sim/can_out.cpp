@@ -10,70 +10,80 @@ static std::string dir_of(const std::string& f) {
   return s == std::string::npos ? std::string(".") : f.substr(0, s);
 }
 
-CanOut::CanOut(const std::string& mapping, const Rig& rig, const Model& model) {
-  YNode root = YNode::load(mapping);
-  root.only({"dbc", "buses", "counters", "joints", "ft"});
+CanOut::CanOut(const Rig& rig, const Model& model) {
+  // The daemon's own sections of the rig configuration (dbc:, buses:,
+  // devices:) say which signal carries what; reading them here keeps the
+  // simulator's frames and the daemon's decoding on one definition.
+  YNode root = YNode::load(rig.yaml);
   std::string dbc = root.at("dbc").str();
-  if (dbc[0] != '/') dbc = dir_of(mapping) + "/" + dbc;
+  if (dbc[0] != '/') dbc = dir_of(rig.yaml) + "/" + dbc;
   char err[512];
   if (cd_dbc_load(&db_, dbc.c_str(), err, sizeof err) < 0)
     throw Error(root.at("dbc").where() + ": " + err);
   try {
     const YNode& buses = root.at("buses");
-    if (buses.kind != YNode::Map) buses.reject("a mapping MESSAGE: iface");
-    for (auto& e : buses.map) {
-      const cd_dbc_message* m = cd_dbc_find_message(&db_, e.first.c_str());
-      if (!m) throw Error(e.second.where() + ": key '" + e.second.path + "': no message '" + e.first + "' in " + dbc);
-      const std::string& ifn = e.second.str();
-      if (ifn.empty() || ifn.size() >= CD_IFNAME_MAX) e.second.reject("an interface name shorter than 16");
-      msgs_.push_back({m, ifn, -1});
-    }
-    auto msg_index = [&](const YNode& n) {
-      for (size_t i = 0; i < msgs_.size(); i++)
-        if (n.str() == msgs_[i].m->name) return (int)i;
-      n.reject("a message listed under buses:");
-    };
-    auto sig = [&](int mi, const YNode& n) {
-      const cd_dbc_signal* s = cd_dbc_find_signal(&db_, msgs_[mi].m, n.str().c_str());
-      if (!s) n.reject(std::string("a signal of message ") + msgs_[mi].m->name);
-      return Sig{mi, (int)(s - cd_dbc_signals(&db_, msgs_[mi].m))};
-    };
-    if (const YNode* c = root.get("counters"))
-      for (auto& e : c->map) {
-        YNode key = e.second;
-        key.scalar = e.first;
-        int mi = msg_index(key);
-        msgs_[mi].counter = sig(mi, e.second).idx;
+    if (buses.kind != YNode::Seq) buses.reject("a list of buses");
+    for (auto& b : buses.items) {
+      const std::string& ifn = b.at("iface").str();
+      if (ifn.empty() || ifn.size() >= CD_IFNAME_MAX) b.at("iface").reject("an interface name shorter than 16");
+      const YNode& ms = b.at("messages");
+      if (ms.kind != YNode::Seq) ms.reject("a list of message names");
+      for (auto& mn : ms.items) {
+        const cd_dbc_message* m = cd_dbc_find_message(&db_, mn.str().c_str());
+        if (!m) mn.reject("a message of " + dbc);
+        msgs_.push_back({m, ifn, -1});
       }
-    const YNode& js = root.at("joints");
+    }
+    // "MESSAGE.SIGNAL" -> (message index, signal index)
+    auto sig = [&](const YNode& n) {
+      const std::string& t = n.str();
+      size_t dot = t.find('.');
+      if (dot == std::string::npos) n.reject("MESSAGE.SIGNAL");
+      std::string mn = t.substr(0, dot), sn = t.substr(dot + 1);
+      for (size_t i = 0; i < msgs_.size(); i++)
+        if (mn == msgs_[i].m->name) {
+          const cd_dbc_signal* s = cd_dbc_find_signal(&db_, msgs_[i].m, sn.c_str());
+          if (!s) n.reject("a signal of message " + mn);
+          return Sig{(int)i, (int)(s - cd_dbc_signals(&db_, msgs_[i].m))};
+        }
+      n.reject("a message carried by one of the buses");
+    };
+    auto counter = [&](const YNode& n) {
+      Sig c = sig(n);
+      msgs_[c.msg].counter = c.idx;
+    };
+    const YNode& dev = root.at("devices");
+    const YNode& js = dev.at("joints");
+    if (js.kind != YNode::Seq) js.reject("a list of joint modules");
     joints_.resize(model.ndof());
     std::vector<bool> seen(model.ndof(), false);
-    for (auto& e : js.map) {
-      int d = model.dof_index(e.first);
-      if (d < 0) throw Error(e.second.where() + ": key '" + e.second.path + "': not an actuated joint of the rig");
-      e.second.only({"message", "pos", "vel", "tau"});
-      int mi = msg_index(e.second.at("message"));
-      joints_[d] = {sig(mi, e.second.at("pos")), sig(mi, e.second.at("vel")), sig(mi, e.second.at("tau"))};
+    for (auto& e : js.items) {
+      int d = model.dof_index(e.at("name").str());
+      if (d < 0) e.at("name").reject("an actuated joint of the rig");
+      joints_[d] = {sig(e.at("position")), sig(e.at("velocity")), sig(e.at("torque"))};
+      if (const YNode* c = e.get("counter")) counter(*c);
       seen[d] = true;
     }
     for (int d = 0; d < model.ndof(); d++)
       if (!seen[d]) throw Error(js.where() + ": joint '" + model.dof_names()[d] + "' has no signals");
-    const YNode& fs = root.at("ft");
+    const YNode& fs = dev.at("ft");
+    if (fs.kind != YNode::Seq) fs.reject("a list of F/T sensors");
     fts_.resize(rig.sensors.size());
     std::vector<bool> fseen(rig.sensors.size(), false);
-    for (auto& e : fs.map) {
+    for (auto& e : fs.items) {
       size_t s = 0;
-      while (s < rig.sensors.size() && rig.sensors[s].name != e.first) s++;
-      if (s == rig.sensors.size())
-        throw Error(e.second.where() + ": key '" + e.second.path + "': not a sensor of the rig");
-      e.second.only({"message", "gauges", "zero", "bias", "calibration"});
-      int mi = msg_index(e.second.at("message"));
-      const YNode& g = e.second.at("gauges");
-      if (g.kind != YNode::Seq || g.items.size() != 6) g.reject("six gauge signal names");
+      while (s < rig.sensors.size() && rig.sensors[s].name != e.at("name").str()) s++;
+      if (s == rig.sensors.size()) e.at("name").reject("a sensor of model.sensors");
+      const YNode& g = e.at("gauges");
+      if (g.kind != YNode::Seq || g.items.size() != 6) g.reject("six gauge signals");
       Ft f;
-      for (int i = 0; i < 6; i++) f.g[i] = sig(mi, g.items[i]);
-      auto z = e.second.at("zero").nums(6), b = e.second.at("bias").nums(6);
-      const YNode& C = e.second.at("calibration");
+      for (int i = 0; i < 6; i++) f.g[i] = sig(g.items[i]);
+      if (const YNode* c = e.get("counters"))
+        for (auto& ci : c->items) counter(ci);
+      std::vector<double> z(6, 0.0), b(6, 0.0);
+      if (const YNode* n = e.get("zero")) z = n->nums(6);
+      if (const YNode* n = e.get("bias")) b = n->nums(6);
+      const YNode& C = e.at("calibration");
       if (C.kind != YNode::Seq || C.items.size() != 6) C.reject("six rows of six numbers");
       Mat6 M;
       for (int r = 0; r < 6; r++) {
@@ -92,7 +102,8 @@ CanOut::CanOut(const std::string& mapping, const Rig& rig, const Model& model) {
     }
     for (size_t s = 0; s < rig.sensors.size(); s++) {
       if (!fseen[s]) throw Error(fs.where() + ": sensor '" + rig.sensors[s].name + "' has no gauges");
-      if (rig.sensors[s].dim != 6) throw Error(fs.where() + ": sensor '" + rig.sensors[s].name + "': only 6-axis sensors are encoded");
+      if (rig.sensors[s].dim != 6)
+        throw Error(fs.where() + ": sensor '" + rig.sensors[s].name + "': only 6-axis sensors are encoded");
     }
   } catch (...) {
     cd_dbc_free(&db_);

@@ -1,7 +1,9 @@
 // Encodes the simulator's measurements into the rig's CAN frames with the
 // drivers' DBC encoder and writes them as candump lines with the drivers'
 // formatter. The layout (which signal carries what, bus per message, F/T
-// calibration) comes from a small mapping file, tests/sim/rig_can.yaml.
+// calibration) comes from the daemon's sections of the rig configuration
+// (dbc:, buses:, devices:). Gauges are g = round(C^-1 (w + b)) + g0
+// (config/rig-protocol.md), saturating at the signal's range.
 #pragma once
 #include <cstdint>
 #include <string>
@@ -15,9 +17,10 @@ namespace sim {
 
 class CanOut {
  public:
-  // Loads the mapping file and the DBC it names; resolves every name against
-  // the DBC and the rig. Throws Error "FILE:LINE: ..." on any mismatch.
-  CanOut(const std::string& mapping, const Rig& rig, const Model& model);
+  // Reads dbc:, buses: and devices: of rig.yaml and the DBC; resolves every
+  // name against the DBC and the rig. Throws Error "FILE:LINE: ..." on any
+  // mismatch.
+  CanOut(const Rig& rig, const Model& model);
   ~CanOut();
   CanOut(const CanOut&) = delete;
   CanOut& operator=(const CanOut&) = delete;

@@ -14,11 +14,11 @@
 
 static void usage() {
   fprintf(stderr,
-          "usage: contactd-sim SCENARIO.yaml [--out DIR] [--no-can] [--no-samples] [--can-map FILE]\n"
+          "usage: contactd-sim SCENARIO.yaml [--out DIR] [--no-can] [--no-samples]\n"
           "  writes DIR/meta.json, DIR/truth.jsonl (ground truth per tick),\n"
           "  DIR/samples.jsonl (sensor values in SI) and DIR/can.log (candump, rig DBC).\n"
-          "  DIR defaults to build/scenarios/<scenario name>; FILE (signal layout and F/T\n"
-          "  calibration) to tests/sim/rig_can.yaml.\n");
+          "  DIR defaults to build/scenarios/<scenario name>. The CAN layout (DBC, buses,\n"
+          "  signals, F/T calibration) is the rig configuration's dbc:, buses:, devices:.\n");
 }
 
 static int mkdirs(const std::string& d) {
@@ -31,13 +31,12 @@ static int mkdirs(const std::string& d) {
 }
 
 int main(int argc, char** argv) {
-  std::string scen, out, canmap = "tests/sim/rig_can.yaml";
+  std::string scen, out;
   bool can = true, samples = true;
   for (int i = 1; i < argc; i++) {
     std::string a = argv[i];
     if (a == "--out" && i + 1 < argc) out = argv[++i];
     else if (a == "--no-can") can = false;
-    else if (a == "--can-map" && i + 1 < argc) canmap = argv[++i];
     else if (a == "--no-samples") samples = false;
     else if (a == "-h" || a == "--help") { usage(); return 0; }
     else if (a[0] == '-') { fprintf(stderr, "contactd-sim: unknown option '%s'\n", a.c_str()); usage(); return 2; }
@@ -51,7 +50,7 @@ int main(int argc, char** argv) {
     if (int e = mkdirs(out)) { fprintf(stderr, "contactd-sim: %s: %s\n", out.c_str(), strerror(-e)); return 1; }
     sim::Simulator s(sc);
     std::unique_ptr<sim::CanOut> co;
-    if (can) co.reset(new sim::CanOut(canmap, sc.rig, s.nominal()));
+    if (can) co.reset(new sim::CanOut(sc.rig, s.nominal()));
     auto open = [&](const char* name) {
       std::string p = out + "/" + name;
       FILE* f = fopen(p.c_str(), "w");
