@@ -44,3 +44,8 @@ SPY_CLASSPATH := $(LCM_JAR):/usr/share/java/lcm.jar:/usr/share/java/jchart2d.jar
 .PHONY: spy
 spy: $(LCM_JAR)
 	java -cp $(SPY_CLASSPATH) lcm.spy.Spy $(SPY_ARGS)
+
+# The class path, for tests/hil/t_tools_spy.sh (prints nothing else).
+.PHONY: spy-classpath
+spy-classpath: $(LCM_JAR)
+	@echo $(SPY_CLASSPATH)

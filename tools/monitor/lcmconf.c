@@ -97,6 +97,7 @@ int cdt_lcmconf_load(const char *path, cdt_lcmconf *c, char *err, size_t errlen)
 			continue;
 		}
 		char *k = depth >= 1 && depth <= 3 ? key[depth - 1] : NULL;
+		size_t cap;
 		switch (e.type) {
 		case YAML_MAPPING_START_EVENT:
 		case YAML_SEQUENCE_START_EVENT:
@@ -106,19 +107,16 @@ int cdt_lcmconf_load(const char *path, cdt_lcmconf *c, char *err, size_t errlen)
 				   e.type == YAML_MAPPING_START_EVENT) {
 				depth = 2;
 				in_lcm = 1;
+			} else if ((depth == 2 || depth == 3) && k[0] &&
+				   slot(c, depth == 3 ? parent : NULL, k, &cap)) {
+				snprintf(err, errlen, "%s:%d: key 'lcm.%s%s%s': expected a string, got %s",
+					 path, line, depth == 3 ? parent : "", depth == 3 ? "." : "", k,
+					 event_name(&e));
+				rc = -EINVAL;
+				goto out;
 			} else if (depth == 2 && k[0] && e.type == YAML_MAPPING_START_EVENT) {
 				snprintf(parent, sizeof parent, "%s", k);
 				depth = 3;
-			} else if (depth == 2 && k[0]) {
-				size_t cap;
-				if (slot(c, NULL, k, &cap)) {
-					snprintf(err, errlen, "%s:%d: key 'lcm.%s': expected a string, got %s",
-						 path, line, k, event_name(&e));
-					rc = -EINVAL;
-					goto out;
-				}
-				skip = 1;
-				k[0] = 0;
 			} else if (depth == 1 && k[0] && strcmp(k, "lcm") == 0) {
 				snprintf(err, errlen, "%s:%d: key 'lcm': expected a mapping, got %s",
 					 path, line, event_name(&e));
@@ -155,7 +153,6 @@ int cdt_lcmconf_load(const char *path, cdt_lcmconf *c, char *err, size_t errlen)
 				break;
 			}
 			if (depth >= 2) {
-				size_t cap;
 				char *dst = slot(c, depth == 3 ? parent : NULL, k, &cap);
 				if (dst) {
 					if (strlen(v) >= cap || (dst != c->url && !v[0])) {

@@ -1,0 +1,118 @@
+"""The example supervisors (C and Python) against the documented policy
+(docs/supervisor.md): synthetic contacts_t messages are published, and each
+supervisor's decisions must be the ones written down here by hand from the
+policy table.
+
+  check_supervisor.py C_BINARY PY_SCRIPT PYTHON URL
+
+Needs an LCM network (a private net namespace, ttl=0)."""
+import json
+import math
+import os
+import subprocess
+import sys
+import time
+
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+import fixtures as fx  # noqa: E402
+import lcm  # noqa: E402
+from contactd import status_t  # noqa: E402
+
+cbin, pyscript, python, url = sys.argv[1:5]
+CH = "T_SUP_CONTACTS"
+P = [0.3, 0.1, 0.5]
+
+
+def c(seg, mag, direction=(0.6, 0.0, -0.8), link="panda_link4"):
+    return fx.contact(seg, link, P, [mag * d for d in direction])
+
+
+# (message, decision, deciding segment, |f|) -- expectations from the table:
+#   base_ft 0/60, ui_ft 150/150, ee_ft 20/80 (comply below / stop at), unknown -> STOP,
+#   FAULT -> STOP, suppressed -> STOP, nothing -> NONE; most severe wins, first on ties.
+SCRIPT = [
+    (fx.contacts(1, []), "NONE", "", 0.0),
+    (fx.contacts(2, [c("ee_ft", 10)]), "COMPLY", "ee_ft", 10.0),
+    (fx.contacts(3, [c("ee_ft", 50)]), "RETRACT", "ee_ft", 50.0),
+    (fx.contacts(4, [c("ee_ft", 90)]), "STOP", "ee_ft", 90.0),
+    (fx.contacts(5, [c("base_ft", 30, (0, 1, 0))]), "RETRACT", "base_ft", 30.0),
+    (fx.contacts(6, [c("base_ft", 70)]), "STOP", "base_ft", 70.0),
+    (fx.contacts(7, [c("ui_ft", 100)]), "COMPLY", "ui_ft", 100.0),
+    (fx.contacts(8, [c("ui_ft", 160)]), "STOP", "ui_ft", 160.0),
+    (fx.contacts(9, [c("ui_ft", 100), c("ee_ft", 50), c("base_ft", 10)]), "RETRACT", "ee_ft", 50.0),
+    (fx.contacts(10, [c("wrist_ft", 1)]), "STOP", "wrist_ft", 1.0),
+    (fx.contacts(11, [], state=status_t.STATE_FAULT), "STOP", "", 0.0),
+    (fx.contacts(12, [], suppressed=["ui_ft"]), "STOP", "", 0.0),
+    (fx.contacts(13, []), "NONE", "", 0.0),
+]
+# Without --every only changes are printed: ticks 10, 11, 12 are all STOP.
+CHANGES = [1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 13]
+
+failures = []
+
+
+def check(cond, what):
+    print(("ok:   " if cond else "FAIL: ") + what, flush=True)
+    if not cond:
+        failures.append(what)
+
+
+common = ["--url", url, "--channel", CH, "--json"]
+procs = {
+    "C --every": [cbin] + common + ["--every", "--count", str(len(SCRIPT))],
+    "C": [cbin] + common + ["--count", str(len(SCRIPT))],
+    "Python --every": [python, pyscript] + common + ["--every", "--count", str(len(SCRIPT))],
+    "Python": [python, pyscript] + common + ["--count", str(len(SCRIPT))],
+}
+running = {k: subprocess.Popen(v, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+           for k, v in procs.items()}
+try:
+    for name, p in running.items():
+        line = p.stderr.readline()
+        check(line.startswith("ready"), f"{name}: ready ({line.strip()!r})")
+    lc = lcm.LCM(url)
+    time.sleep(0.2)
+    for msg, *_ in SCRIPT:
+        lc.publish(CH, msg.encode())
+        time.sleep(0.03)
+    outs = {}
+    for name, p in running.items():
+        try:
+            out, err = p.communicate(timeout=15)
+        except subprocess.TimeoutExpired:
+            p.kill()
+            out, err = p.communicate()
+        check(p.returncode == 0, f"{name}: exits 0 after {len(SCRIPT)} messages (got {p.returncode}, {err.strip()!r})")
+        outs[name] = [json.loads(x) for x in out.splitlines() if x.strip()]
+finally:
+    for p in running.values():
+        if p.poll() is None:
+            p.kill()
+
+for name, rows in outs.items():
+    want = SCRIPT if "--every" in name else [s for s in SCRIPT if s[0].tick in CHANGES]
+    check(len(rows) == len(want), f"{name}: {len(want)} decisions printed (got {len(rows)})")
+    for row, (msg, dec, seg, mag) in zip(rows, want):
+        ok = (row["tick"] == msg.tick and row["decision"] == dec and row["segment"] == seg
+              and abs(row["force"] - mag) < 1e-9)
+        if dec == "RETRACT":
+            k = [x for x in msg.contacts if x.segment == seg][0]
+            n = math.sqrt(sum(v * v for v in k.force_base))
+            ok = ok and all(abs(a - b / n) < 1e-9 for a, b in zip(row["direction"], k.force_base))
+        else:
+            ok = ok and row["direction"] == [0, 0, 0]
+        check(ok, f"{name}: tick {msg.tick} -> {dec} {seg} {mag:g} N (got {row['decision']} "
+                  f"{row['segment']} {row['force']:g} N dir {row['direction']}: {row['reason']})")
+
+# The two implementations agree on the reasons too.
+a, b = outs.get("C --every", []), outs.get("Python --every", [])
+check([r["reason"] for r in a] == [r["reason"] for r in b], "C and Python give the same reasons")
+
+# A rule given on the command line replaces the default one.
+p = subprocess.run([cbin, "--rule", "ee_ft=100,200", "--rule", "bad"], capture_output=True, text=True)
+check(p.returncode == 1 and "rule 'bad'" in p.stderr, f"C: malformed --rule refused ({p.stderr.strip()!r})")
+p = subprocess.run([python, pyscript, "--rule", "ee_ft=9,1"], capture_output=True, text=True)
+check(p.returncode != 0 and "rule 'ee_ft=9,1'" in p.stderr, f"Python: inverted --rule refused ({p.stderr.strip()[-80:]!r})")
+
+print("supervisor: %d failures" % len(failures))
+sys.exit(1 if failures else 0)
