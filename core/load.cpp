@@ -964,9 +964,14 @@ extern "C" int cd_model_load(const char *yaml_path, cd_model **out, char *err, s
     yaml_parser_set_input_file(&parser, f);
     try {
         if (!yaml_parser_load(&parser, &doc))
-            c.fail(CD_EPARSE, (int)parser.problem_mark.line + 1, "YAML syntax error: %s%s%s",
-                   parser.problem ? parser.problem : "unknown", parser.context ? " " : "",
-                   parser.context ? parser.context : "");
+        {
+            if (parser.context)
+                c.fail(CD_EPARSE, (int)parser.problem_mark.line + 1,
+                       "YAML syntax error: %s (%s started at line %d)", parser.problem ? parser.problem : "unknown",
+                       parser.context, (int)parser.context_mark.line + 1);
+            c.fail(CD_EPARSE, (int)parser.problem_mark.line + 1, "YAML syntax error: %s",
+                   parser.problem ? parser.problem : "unknown");
+        }
         have_doc = true;
         c.doc = &doc;
         yaml_node_t *root = yaml_document_get_root_node(&doc);

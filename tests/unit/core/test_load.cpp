@@ -1,0 +1,338 @@
+/*
+ * tests/unit/core/test_load.cpp - cd_model_load: the reference rig's model
+ * facts, and every load error with its code, file, line and message.
+ *
+ * Broken inputs are made from the rig's own files by one textual change
+ * each, written into a fresh temporary directory.
+ */
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <cstring>
+#include <fstream>
+#include <sstream>
+#include <string>
+#include <unistd.h>
+
+#include "core/contactd_core.h"
+
+#include <check.h>
+
+namespace {
+
+std::string slurp(const char *path)
+{
+    std::ifstream f(path);
+    std::stringstream ss;
+    ss << f.rdbuf();
+    return ss.str();
+}
+
+void spit(const std::string &path, const std::string &text)
+{
+    std::ofstream f(path);
+    f << text;
+}
+
+std::string tmpdir()
+{
+    char tmpl[] = "/tmp/cd_test_load.XXXXXX";
+    char *d = mkdtemp(tmpl);
+    ck_assert_ptr_nonnull(d);
+    return d;
+}
+
+// Replace exactly one occurrence of `from` (which must exist).
+std::string edit(std::string s, const std::string &from, const std::string &to)
+{
+    size_t a = s.find(from);
+    ck_assert_msg(a != std::string::npos, "fixture text not found: %s", from.c_str());
+    return s.replace(a, from.size(), to);
+}
+
+int line_of(const std::string &text, const std::string &needle)
+{
+    size_t a = text.find(needle);
+    ck_assert_msg(a != std::string::npos, "needle not found: %s", needle.c_str());
+    int l = 1;
+    for (size_t i = 0; i < a; i++)
+        l += text[i] == '\n';
+    return l;
+}
+
+struct Case {
+    std::string yaml, urdf;   // file contents
+};
+
+// Writes the case, loads it, checks code and that the message starts with
+// "FILE:LINE: " and contains `want`.
+void expect(const Case &c, int code, const std::string &file_kind, int line, const std::string &want)
+{
+    std::string d = tmpdir();
+    std::string y = d + "/rig.yaml", u = d + "/rig.urdf";
+    spit(y, c.yaml);
+    spit(u, c.urdf);
+    cd_model *m = (cd_model *)0x1;
+    char err[1024];
+    int rc = cd_model_load(y.c_str(), &m, err, sizeof err);
+    std::string prefix = (file_kind == "yaml" ? y : u) + ":" + std::to_string(line) + ": ";
+    printf("  [%d] %s\n", rc, err);
+    fflush(stdout);
+    ck_assert_msg(rc == code, "code %d, expected %d (%s)", rc, code, err);
+    ck_assert_ptr_null(m);
+    ck_assert_msg(std::string(err).rfind(prefix, 0) == 0, "message '%s' does not start with '%s'", err,
+                  prefix.c_str());
+    ck_assert_msg(strstr(err, want.c_str()), "message '%s' lacks '%s'", err, want.c_str());
+    unlink(y.c_str());
+    unlink(u.c_str());
+    rmdir(d.c_str());
+}
+
+Case rig()
+{
+    return Case{slurp("config/rig.yaml"), slurp("config/rig.urdf")};
+}
+
+} // namespace
+
+START_TEST(t_rig_model_facts)
+{
+    cd_model *m;
+    char err[1024];
+    ck_assert_msg(cd_model_load("config/rig.yaml", &m, err, sizeof err) == 0, "%s", err);
+    ck_assert_int_eq(cd_model_joint_count(m), 7);
+    ck_assert_int_eq(cd_model_sensor_count(m), 3);
+    ck_assert_int_eq(cd_model_coord_count(m), 7 + 18);
+    ck_assert_str_eq(cd_model_joint_name(m, 4), "panda_joint5");
+    ck_assert_int_eq(cd_model_locked_count(m), 2);
+    ck_assert_double_eq(cd_model_locked_value(m, 0), 0.02);
+    // Sensor tree: base has no parent; handle and tool sensors sit under it.
+    ck_assert_int_eq(cd_model_sensor_parent(m, 0), -1);
+    ck_assert_int_eq(cd_model_sensor_parent(m, 1), 0);
+    ck_assert_int_eq(cd_model_sensor_parent(m, 2), 0);
+    // Segments of the links.
+    ck_assert_int_eq(cd_model_link_segment(m, cd_model_link_index(m, "rig_mount")), -1);
+    ck_assert_int_eq(cd_model_link_segment(m, cd_model_link_index(m, "panda_link0")), 0);
+    ck_assert_int_eq(cd_model_link_segment(m, cd_model_link_index(m, "panda_link5")), 0);
+    ck_assert_int_eq(cd_model_link_segment(m, cd_model_link_index(m, "ui_handle")), 1);
+    ck_assert_int_eq(cd_model_link_segment(m, cd_model_link_index(m, "panda_hand")), 2);
+    ck_assert_int_eq(cd_model_link_segment(m, cd_model_link_index(m, "panda_leftfinger")), 2);
+    ck_assert_int_eq(cd_model_link_index(m, "nope"), -1);
+    ck_assert_double_eq_tol(cd_model_segment_mass(m, 1), 0.35, 1e-12);
+    ck_assert_double_eq_tol(cd_model_segment_mass(m, 2), 0.15 + 0.73 + 0.03, 1e-12);
+    ck_assert_double_eq(cd_model_gain(m, 0), 50);
+    ck_assert_double_eq(cd_model_gain(m, cd_model_sensor_coord(m, 2) + 5), 60);
+    ck_assert_int_eq(cd_model_mode(m), CD_MODE_EXTENDED);
+    // Collision shapes: the Panda's 40 plus mount, handle box + grip, tool plate.
+    int ns;
+    const cd_shape *sh = cd_model_shapes(m, &ns);
+    int boxes = 0, on_handle = 0;
+    for (int i = 0; i < ns; i++) {
+        boxes += sh[i].kind == CD_SHAPE_BOX;
+        on_handle += sh[i].link == cd_model_link_index(m, "ui_handle");
+    }
+    ck_assert_int_eq(boxes, 1);
+    ck_assert_int_eq(on_handle, 2);
+    cd_model_free(m);
+}
+END_TEST
+
+START_TEST(t_error_missing_yaml)
+{
+    cd_model *m;
+    char err[512];
+    ck_assert_int_eq(cd_model_load("/nonexistent/contactd.yaml", &m, err, sizeof err), CD_ENOENT);
+    ck_assert_ptr_null(m);
+    ck_assert_msg(strstr(err, "/nonexistent/contactd.yaml") && strstr(err, "cannot open"), "%s", err);
+    ck_assert_int_eq(cd_model_load("config/rig.yaml", nullptr, err, sizeof err), CD_EINVAL);
+}
+END_TEST
+
+START_TEST(t_error_missing_urdf)
+{
+    Case c = rig();
+    c.yaml = edit(c.yaml, "urdf: rig.urdf", "urdf: missing.urdf");
+    expect(c, CD_ENOENT, "yaml", line_of(c.yaml, "urdf: missing.urdf"), "cannot open");
+}
+END_TEST
+
+START_TEST(t_error_yaml_syntax)
+{
+    Case c = rig();
+    c.yaml = edit(c.yaml, "  mode: extended", "  mode: [extended");
+    // libyaml notices at the next token; the message points back to the start.
+    expect(c, CD_EPARSE, "yaml", line_of(c.yaml, "  gain_joints"),
+           "YAML syntax error: did not find expected ',' or ']' (while parsing a flow sequence started at line " +
+               std::to_string(line_of(c.yaml, "[extended")) + ")");
+}
+END_TEST
+
+START_TEST(t_error_unknown_key)
+{
+    Case c = rig();
+    c.yaml = edit(c.yaml, "  gravity: [0, 0, -9.81]", "  gravity: [0, 0, -9.81]\n  gravitee: 1");
+    expect(c, CD_EPARSE, "yaml", line_of(c.yaml, "gravitee"), "key 'model.gravitee': unknown key");
+    Case d = rig();
+    d.yaml = edit(d.yaml, "      reports: tool_on_sensor\n      rotation_rpy: [0, 0, 1.57",
+                  "      reports: tool_on_sensor\n      rotation: 1\n      rotation_rpy: [0, 0, 1.57");
+    expect(d, CD_EPARSE, "yaml", line_of(d.yaml, "rotation: 1"), "key 'model.sensors[2].rotation': unknown key");
+}
+END_TEST
+
+START_TEST(t_error_bad_values)
+{
+    Case c = rig();
+    c.yaml = edit(c.yaml, "gravity: [0, 0, -9.81]", "gravity: [0, 0]");
+    expect(c, CD_EPARSE, "yaml", line_of(c.yaml, "gravity: [0, 0]"),
+           "key 'model.gravity': expected a list of 3 numbers, got 2 items");
+    c = rig();
+    c.yaml = edit(c.yaml, "gravity: [0, 0, -9.81]", "gravity: [0, zero, -9.81]");
+    expect(c, CD_EPARSE, "yaml", line_of(c.yaml, "gravity:"), "key 'model.gravity[1]': expected a number, got 'zero'");
+    c = rig();
+    c.yaml = edit(c.yaml, "mode: extended", "mode: fancy");
+    expect(c, CD_EPARSE, "yaml", line_of(c.yaml, "mode: fancy"),
+           "key 'observer.mode': expected extended, classical or baseline, got 'fancy'");
+    c = rig();
+    c.yaml = edit(c.yaml, "gain_joints: 50", "gain_joints: -5");
+    expect(c, CD_EPARSE, "yaml", line_of(c.yaml, "gain_joints"), "key 'observer.gain_joints': expected a positive number");
+    c = rig();
+    c.yaml = edit(c.yaml, "ee_ft: [60, 60, 60, 60, 60, 60]", "ee_ft: [60, 60]");
+    expect(c, CD_EPARSE, "yaml", line_of(c.yaml, "ee_ft: [60"), "key 'observer.gains.ee_ft': expected 1 or 6 gains, got 2");
+    c = rig();
+    c.yaml = edit(c.yaml, "ee_ft: [60, 60, 60, 60, 60, 60]", "tool: 60");
+    expect(c, CD_EPARSE, "yaml", line_of(c.yaml, "tool: 60"), "unknown coordinate 'tool'");
+    c = rig();
+    c.yaml = edit(c.yaml, "kind: ft6\n      reports: tool_on_sensor\n      rotation_rpy: [0, 0, 1.57",
+                  "kind: torque1\n      reports: tool_on_sensor\n      rotation_rpy: [0, 0, 1.57");
+    expect(c, CD_EPARSE, "yaml", line_of(c.yaml, "- name: ee_ft"), "key 'model.sensors[2].axis': missing");
+    c = rig();
+    c.yaml = edit(c.yaml, "      kind: ft6", "      kind: ft3");
+    expect(c, CD_EPARSE, "yaml", line_of(c.yaml, "kind: ft3"), "expected ft6 or torque1, got 'ft3'");
+    c = rig();
+    c.yaml = edit(c.yaml, "      reports: tool_on_sensor", "      reports: both");
+    expect(c, CD_EPARSE, "yaml", line_of(c.yaml, "reports: both"), "expected tool_on_sensor or sensor_on_tool");
+}
+END_TEST
+
+START_TEST(t_error_unknown_joint)
+{
+    Case c = rig();
+    c.yaml = edit(c.yaml, "panda_joint7]", "panda_joint77]");
+    expect(c, CD_EMODEL, "yaml", line_of(c.yaml, "panda_joint77"), "unknown joint 'panda_joint77'");
+    c = rig();
+    c.yaml = edit(c.yaml, "joint: ui_ft_joint", "joint: ui_joint");
+    expect(c, CD_EMODEL, "yaml", line_of(c.yaml, "- name: ui_ft"), "unknown joint 'ui_joint'");
+    c = rig();
+    c.yaml = edit(c.yaml, "panda_finger_joint2: 0.02", "panda_finger_joint3: 0.02");
+    expect(c, CD_EMODEL, "yaml", line_of(c.yaml, "panda_finger_joint3"), "unknown joint 'panda_finger_joint3'");
+}
+END_TEST
+
+START_TEST(t_error_sensor_joint_not_fixed)
+{
+    Case c = rig();
+    c.yaml = edit(c.yaml, "joint: ui_ft_joint", "joint: panda_finger_joint1");
+    c.yaml = edit(c.yaml, "locked: {panda_finger_joint1: 0.02, ", "locked: {");
+    expect(c, CD_EMODEL, "yaml", line_of(c.yaml, "- name: ui_ft"),
+           "sensor joint 'panda_finger_joint1' is prismatic: expected a fixed joint");
+}
+END_TEST
+
+START_TEST(t_error_joint_neither_actuated_nor_locked)
+{
+    Case c = rig();
+    c.yaml = edit(c.yaml, "locked: {panda_finger_joint1: 0.02, panda_finger_joint2: 0.02}",
+                  "locked: {panda_finger_joint1: 0.02}");
+    expect(c, CD_EMODEL, "urdf", line_of(c.urdf, "<joint name=\"panda_finger_joint2\""),
+           "joint 'panda_finger_joint2' is prismatic but neither in model.joints nor in model.locked");
+}
+END_TEST
+
+START_TEST(t_error_mass_and_inertia)
+{
+    Case c = rig();
+    c.urdf = edit(c.urdf, "<mass value=\"0.35\"/>", "<mass value=\"-0.35\"/>");
+    expect(c, CD_EMODEL, "urdf", line_of(c.urdf, "<link name=\"ui_handle\""),
+           "link 'ui_handle': mass -0.35: expected a positive mass");
+    c = rig();
+    c.urdf = edit(c.urdf, "<mass value=\"0.35\"/>", "<mass value=\"0\"/>");
+    expect(c, CD_EMODEL, "urdf", line_of(c.urdf, "<link name=\"ui_handle\""), "mass 0 with a non-zero inertia");
+    c = rig();
+    // Triangle inequality: 2.4e-4 + 2.0e-4 < 5.2e-4.
+    c.urdf = edit(c.urdf, "ixx=\"2.4e-04\" ixy=\"0\" ixz=\"0\" iyy=\"5.2e-04\" iyz=\"0\" izz=\"4.6e-04\"",
+                  "ixx=\"2.4e-04\" ixy=\"0\" ixz=\"0\" iyy=\"5.2e-04\" iyz=\"0\" izz=\"2.0e-04\"");
+    expect(c, CD_EMODEL, "urdf", line_of(c.urdf, "<link name=\"ui_handle\""),
+           "link 'ui_handle': non-physical inertia: principal moments");
+    c = rig();
+    c.urdf = edit(c.urdf, "ixx=\"2.4e-04\" ixy=\"0\"", "ixx=\"-2.4e-04\" ixy=\"0\"");
+    expect(c, CD_EMODEL, "urdf", line_of(c.urdf, "<link name=\"ui_handle\""), "expected all positive");
+}
+END_TEST
+
+START_TEST(t_error_loop_and_links)
+{
+    Case c = rig();
+    // A second joint that also ends at panda_link3: a closed kinematic loop.
+    c.urdf = edit(c.urdf, "    <joint name=\"panda_joint5\"",
+                  "    <joint name=\"extra_joint\" type=\"fixed\">\n        <parent link=\"panda_link5\"/>\n"
+                  "        <child link=\"panda_link3\"/>\n    </joint>\n    <joint name=\"panda_joint5\"");
+    expect(c, CD_EMODEL, "urdf", line_of(c.urdf, "<joint name=\"extra_joint\""),
+           "loop: link 'panda_link3' is the child of joint 'panda_joint3'");
+    c = rig();
+    c.urdf = edit(c.urdf, "<child link=\"ui_handle\"/>", "<child link=\"ui_grip\"/>");
+    expect(c, CD_EMODEL, "urdf", line_of(c.urdf, "<joint name=\"ui_ft_joint\""),
+           "joint 'ui_ft_joint': unknown child link 'ui_grip'");
+    c = rig();
+    c.urdf = edit(c.urdf, "<joint name=\"panda_joint3\" type=\"revolute\">", "<joint name=\"panda_joint3\" type=\"floating\">");
+    c.yaml = edit(c.yaml, "panda_joint3, ", "");
+    expect(c, CD_EMODEL, "urdf", line_of(c.urdf, "<joint name=\"panda_joint3\""), "type floating is not supported");
+}
+END_TEST
+
+START_TEST(t_model_variants_load)
+{
+    // A 1-axis torque sensor and a sensor_on_tool convention load and are
+    // reported as such.
+    Case c = rig();
+    c.yaml = edit(c.yaml, "kind: ft6\n      reports: tool_on_sensor\n      rotation_rpy: [0, 0, 1.57",
+                  "kind: torque1\n      axis: [0, 0, 2]\n      reports: sensor_on_tool\n      rotation_rpy: [0, 0, 1.57");
+    c.yaml = edit(c.yaml, "ee_ft: [60, 60, 60, 60, 60, 60]", "ee_ft: 70");
+    std::string d = tmpdir();
+    spit(d + "/rig.yaml", c.yaml);
+    spit(d + "/rig.urdf", c.urdf);
+    cd_model *m;
+    char err[1024];
+    int rc = cd_model_load((d + "/rig.yaml").c_str(), &m, err, sizeof err);
+    ck_assert_msg(rc == 0, "%s", err);
+    ck_assert_int_eq(cd_model_sensor_kind(m, 2), CD_SENSOR_TORQUE1);
+    ck_assert_int_eq(cd_model_coord_count(m), 7 + 6 + 6 + 1);
+    double a[3];
+    cd_model_sensor_axis(m, 2, a);
+    ck_assert_double_eq_tol(a[2], 1.0, 1e-15);
+    ck_assert_double_eq(cd_model_gain(m, 19), 70);
+    cd_model_free(m);
+    unlink((d + "/rig.yaml").c_str());
+    unlink((d + "/rig.urdf").c_str());
+    rmdir(d.c_str());
+}
+END_TEST
+
+extern "C" Suite *suite_load(void)
+{
+    Suite *s = suite_create("load");
+    TCase *tc = tcase_create("errors");
+    tcase_add_test(tc, t_rig_model_facts);
+    tcase_add_test(tc, t_error_missing_yaml);
+    tcase_add_test(tc, t_error_missing_urdf);
+    tcase_add_test(tc, t_error_yaml_syntax);
+    tcase_add_test(tc, t_error_unknown_key);
+    tcase_add_test(tc, t_error_bad_values);
+    tcase_add_test(tc, t_error_unknown_joint);
+    tcase_add_test(tc, t_error_sensor_joint_not_fixed);
+    tcase_add_test(tc, t_error_joint_neither_actuated_nor_locked);
+    tcase_add_test(tc, t_error_mass_and_inertia);
+    tcase_add_test(tc, t_error_loop_and_links);
+    tcase_add_test(tc, t_model_variants_load);
+    suite_add_tcase(s, tc);
+    return s;
+}
