@@ -1,0 +1,373 @@
+/*
+ * tests/unit/core/test_localize.cpp - localization on the reference rig.
+ *
+ * Ground truth is constructed: a point is chosen on a link's collision
+ * surface, a force is applied there and its exact wrench is localized. Where
+ * the expected answer is "the first entry of this line", it comes from an
+ * independent march along the line with point-inside tests
+ * (loc_test_util.h), not from the intersection code under test.
+ */
+#include <cmath>
+#include <cstdio>
+#include <cstring>
+#include <random>
+#include <string>
+#include <vector>
+
+#include "tests/unit/core/loc_test_util.h"
+
+#include <check.h>
+
+using namespace loctest;
+using cd::loc::PoseSource;
+
+static void load_rig(Rig &r)
+{
+    ck_assert_msg(r.load(), "rig: %s", r.err);
+}
+
+/* Localize the wrench of force f at p on segment seg. */
+static cd_contact locate(const Rig &r, int seg, const Vec3 &p, const Vec3 &f)
+{
+    double w[6];
+    point_wrench(p, f, w);
+    cd_contact c;
+    memset(&c, 0, sizeof c);
+    cd::loc::localize(r.lm, seg, w, r.nodes(), &c);
+    return c;
+}
+
+/* ---- points on every link's surface, pushing forces ---------------------- */
+
+START_TEST(test_rig_surface_points)
+{
+    Rig r;
+    load_rig(r);
+    const int qi = _i / 2;
+    const bool force_ccd = _i % 2;
+    if (force_ccd)
+        for (auto &s : r.lm.shapes)
+            s.engine = cd::geom::Engine::Ccd;
+    r.pose(kQ[qi]);
+    std::mt19937 g(100 + _i);
+    int nlinks = 0, total = 0;
+    double worst = 0;
+    std::string seen;
+    for (int s = 0; s < r.lm.nsegments; s++) {
+        std::vector<int> shapes = r.segment_shapes(s);
+        for (int li = r.lm.seg_first[s]; li < r.lm.seg_first[s] + r.lm.seg_count[s]; li++) {
+            const cd::loc::LinkGeo &lg = r.lm.links[li];
+            int got = 0;
+            for (int attempt = 0; attempt < 4000 && got < 10; attempt++) {
+                int k = lg.first_shape + (int)(g() % lg.nshapes);
+                const Shape &sh = r.lm.shapes[k];
+                Vec3 xs, ns;
+                surface_point(sh, g, &xs, &ns);
+                Pose S = r.shape_pose(k);
+                Vec3 p = S.R * xs + S.p, n = S.R * ns;
+                /* On the union's surface: not inside any other shape. */
+                if (r.inside(shapes, p, 5e-4, nullptr, k))
+                    continue;
+                /* Pushing: within 50° of the inward normal. */
+                Vec3 t = rand_unit(g);
+                t = (t - t.dot(n) * n).normalized();
+                double ang = (50.0 * M_PI / 180.0) * std::uniform_real_distribution<double>(0, 1)(g);
+                Vec3 d = (-std::cos(ang) * n + std::sin(ang) * t).normalized();
+                /* The line before p must not pass through the segment. */
+                double a_ref;
+                int k_ref;
+                if (r.march_entry(shapes, p, d, -1.2, -1e-3, 5e-4, &a_ref, &k_ref) ||
+                    r.inside(shapes, p - 1.2 * d, 0.0))
+                    continue;
+                cd_contact c = locate(r, s, p, 25.0 * d);
+                ck_assert_msg(c.flags & CD_CONTACT_LOCALIZED, "link %s: flags 0x%x",
+                              cd_model_link_name(r.m, lg.link), c.flags);
+                double e = (Vec3(c.point[0], c.point[1], c.point[2]) - p).norm();
+                worst = std::max(worst, e);
+                ck_assert_msg(c.link == lg.link, "point on %s found on %s (error %.2f mm)",
+                              cd_model_link_name(r.m, lg.link), cd_model_link_name(r.m, c.link), e * 1e3);
+                ck_assert_msg(e < 5e-4, "link %s: point off by %.3f mm", cd_model_link_name(r.m, lg.link),
+                              e * 1e3);
+                /* The link-frame point is the same point. */
+                Pose L = r.link_pose(c.link);
+                Vec3 pl(c.point_link[0], c.point_link[1], c.point_link[2]);
+                ck_assert((L.R * pl + L.p - Vec3(c.point[0], c.point[1], c.point[2])).norm() < 1e-9);
+                /* A point force leaves no moment unexplained. */
+                ck_assert(Vec3(c.moment_unexplained[0], c.moment_unexplained[1], c.moment_unexplained[2]).norm() <
+                          1e-9);
+                got++;
+            }
+            ck_assert_msg(got >= 5, "link %s: only %d usable surface samples", cd_model_link_name(r.m, lg.link),
+                          got);
+            nlinks++;
+            total += got;
+            seen += std::string(cd_model_link_name(r.m, lg.link)) + " ";
+        }
+    }
+    /* Links 0 and 1, the UI handle and the tool side are all among them. */
+    for (const char *must : {"panda_link0", "panda_link1", "ui_handle", "panda_hand", "panda_leftfinger"})
+        ck_assert_msg(seen.find(std::string(must) + " ") != std::string::npos, "%s not sampled (%s)", must,
+                      seen.c_str());
+    fprintf(stderr, "rig surface points (q%d, %s): %d links, %d points, max error %.4f mm\n", qi,
+            force_ccd ? "libccd" : "closed form", nlinks, total, worst * 1e3);
+}
+END_TEST
+
+/* ---- a line through two links: the first entry wins ---------------------- */
+
+START_TEST(test_first_entry_wins)
+{
+    Rig r;
+    load_rig(r);
+    r.pose(kQ[0]);
+    struct Pair {
+        const char *seg, *a, *b;
+    } pairs[] = {{"base_ft", "panda_link3", "panda_link5"},
+                 {"base_ft", "panda_link1", "panda_link4"},
+                 {"ee_ft", "panda_leftfinger", "panda_rightfinger"}};
+    for (const Pair &pr : pairs) {
+        int s = r.segment_index(pr.seg), la = r.link_index(pr.a), lb = r.link_index(pr.b);
+        ck_assert(s >= 0 && la >= 0 && lb >= 0);
+        std::vector<int> shapes = r.segment_shapes(s);
+        /* The line through a shape centre of each link, both ways. */
+        Vec3 ca = Vec3::Zero(), cb = Vec3::Zero();
+        for (auto &lg : r.lm.links) {
+            if (lg.link == la)
+                ca = r.shape_pose(lg.first_shape).p;
+            if (lg.link == lb)
+                cb = r.shape_pose(lg.first_shape).p;
+        }
+        int firsts[2];
+        for (int dir = 0; dir < 2; dir++) {
+            Vec3 from = dir ? cb : ca, to = dir ? ca : cb;
+            Vec3 d = (to - from).normalized();
+            /* The line crosses both links (it passes through a shape centre
+             * of each); the reference first entry comes from the march. */
+            ck_assert(r.inside(shapes, from, 0.0) && r.inside(shapes, to, 0.0));
+            double a_ref;
+            int k_ref;
+            ck_assert(r.march_entry(shapes, from, d, -1.5, 1.5, 2e-4, &a_ref, &k_ref));
+            Vec3 p_ref = from + a_ref * d;
+            int first = r.lm.shapes[k_ref].link;
+            firsts[dir] = first;
+            cd_contact c = locate(r, s, to, 30.0 * d); /* wrench from a point further along */
+            ck_assert(c.flags & CD_CONTACT_LOCALIZED);
+            ck_assert_msg(c.link == first, "%s-%s line: first entry on %s, got %s", pr.a, pr.b,
+                          cd_model_link_name(r.m, first), cd_model_link_name(r.m, c.link));
+            double e = (Vec3(c.point[0], c.point[1], c.point[2]) - p_ref).norm();
+            ck_assert_msg(e < 5e-4, "first entry off by %.3f mm", e * 1e3);
+            /* And the line leaves the geometry last on another link. */
+            ck_assert(c.exit_link >= 0 && c.exit_link != c.link);
+        }
+        /* Reversing the force moves the answer to the other end. */
+        ck_assert_msg(firsts[0] != firsts[1], "%s-%s: same first link both ways", pr.a, pr.b);
+    }
+}
+END_TEST
+
+/* ---- pulling, tangential, misses, moments, weak forces ------------------- */
+
+/* A point on a sphere of `link`, on the surface of the segment's union,
+ * whose outward normal ray meets nothing of the segment: where a pulling
+ * force can act, and where tangent lines are tried. */
+static bool exposed_point(const Rig &r, int s, int link, std::mt19937 &g, Vec3 *p, Vec3 *n, int *ks)
+{
+    std::vector<int> shapes = r.segment_shapes(s);
+    for (int attempt = 0; attempt < 5000; attempt++) {
+        int k = shapes[g() % shapes.size()];
+        const Shape &sh = r.lm.shapes[k];
+        if (sh.link != link || sh.kind != CD_SHAPE_SPHERE)
+            continue;
+        Vec3 xs, ns;
+        surface_point(sh, g, &xs, &ns);
+        Pose S = r.shape_pose(k);
+        Vec3 pp = S.R * xs + S.p, nn = S.R * ns;
+        if (r.inside(shapes, pp, 2e-3, nullptr, k))
+            continue;
+        double a;
+        int kk;
+        if (r.march_entry(shapes, pp, nn, 1e-3, 1.5, 5e-4, &a, &kk))
+            continue;
+        *p = pp;
+        *n = nn;
+        *ks = k;
+        return true;
+    }
+    return false;
+}
+
+START_TEST(test_pulling_force)
+{
+    /* Documented answer (contact.h): a pulling force has the same line as a
+     * pushing force at the far side; the point reported is that far-side
+     * entry, and exit_point is the pulling contact. */
+    Rig r;
+    load_rig(r);
+    r.pose(kQ[1]);
+    std::mt19937 g(7);
+    const char *links[] = {"panda_link3", "panda_link6", "panda_hand"};
+    for (const char *ln : links) {
+        int link = r.link_index(ln), s = cd_model_link_segment(r.m, link);
+        Vec3 p, n;
+        int k;
+        ck_assert_msg(exposed_point(r, s, link, g, &p, &n, &k), "%s: no exposed point", ln);
+        cd_contact c = locate(r, s, p, 20.0 * n); /* outward: pulling */
+        ck_assert(c.flags & CD_CONTACT_LOCALIZED);
+        Vec3 pe(c.exit_point[0], c.exit_point[1], c.exit_point[2]);
+        Vec3 pt(c.point[0], c.point[1], c.point[2]);
+        ck_assert_msg((pe - p).norm() < 5e-4, "%s: exit point off by %.3f mm", ln, (pe - p).norm() * 1e3);
+        ck_assert_int_eq(c.exit_link, link);
+        /* The reported point is the first entry of the line along n (the
+         * far side), from the independent march. */
+        double a_ref;
+        int k_ref;
+        ck_assert(r.march_entry(r.segment_shapes(s), p - 1.5 * n, n, 0.0, 1.5, 2e-4, &a_ref, &k_ref));
+        Vec3 p_ref = p - 1.5 * n + a_ref * n;
+        ck_assert_msg((pt - p_ref).norm() < 5e-4, "%s: point off the far-side entry by %.3f mm", ln,
+                      (pt - p_ref).norm() * 1e3);
+        ck_assert((pt - p).norm() > 0.05); /* far side, not the pulling point */
+        ck_assert_int_eq(c.link, r.lm.shapes[k_ref].link);
+        (void)k;
+    }
+}
+END_TEST
+
+START_TEST(test_tangential_force)
+{
+    /* Documented answer: an exactly tangent line touches the surface
+     * (kTouchTol) along a chord far below graze_chord: the point is found
+     * within 0.5 mm and flagged GRAZING. The same line moved 1 mm outwards
+     * misses: LINE_MISSES, no point, not snapped to the surface. An oblique
+     * push (75° from the normal) is an ordinary contact at its point. */
+    Rig r;
+    load_rig(r);
+    r.pose(kQ[0]);
+    std::mt19937 g(11);
+    for (const char *ln : {"panda_link2", "panda_link7", "panda_hand"}) {
+        int link = r.link_index(ln), s = cd_model_link_segment(r.m, link);
+        std::vector<int> shapes = r.segment_shapes(s);
+        int found = 0;
+        for (int attempt = 0; attempt < 200 && found < 3; attempt++) {
+            Vec3 p, n;
+            int k;
+            ck_assert(exposed_point(r, s, link, g, &p, &n, &k));
+            Vec3 t = rand_unit(g);
+            t = (t - t.dot(n) * n).normalized();
+            /* The tangent line must meet no other shape (independent march). */
+            std::vector<int> others;
+            for (int o : shapes)
+                if (o != k)
+                    others.push_back(o);
+            double a;
+            int kk;
+            if (r.march_entry(others, p, t, -1.5, 1.5, 5e-4, &a, &kk) || r.inside(others, p - 1.5 * t, 0) ||
+                r.march_entry(others, p + 1e-3 * n, t, -1.5, 1.5, 5e-4, &a, &kk))
+                continue;
+            cd_contact c = locate(r, s, p, 15.0 * t);
+            ck_assert_msg((c.flags & CD_CONTACT_LOCALIZED) && (c.flags & CD_CONTACT_GRAZING), "%s: flags 0x%x",
+                          ln, c.flags);
+            ck_assert(c.chord < 1e-3);
+            ck_assert((Vec3(c.point[0], c.point[1], c.point[2]) - p).norm() < 5e-4);
+            ck_assert_int_eq(c.link, link);
+            cd_contact c2 = locate(r, s, p + 1e-3 * n, 15.0 * t);
+            ck_assert_msg(c2.flags & CD_CONTACT_LINE_MISSES, "%s: offset tangent flags 0x%x", ln, c2.flags);
+            ck_assert(!(c2.flags & CD_CONTACT_LOCALIZED));
+            ck_assert_int_eq(c2.link, -1);
+            /* Oblique push at 75° from the inward normal. */
+            double ang = 75.0 * M_PI / 180.0;
+            Vec3 d = (-std::cos(ang) * n + std::sin(ang) * t).normalized();
+            if (!r.march_entry(shapes, p, d, -1.5, -1e-3, 5e-4, &a, &kk) && !r.inside(shapes, p - 1.5 * d, 0)) {
+                cd_contact c3 = locate(r, s, p, 15.0 * d);
+                ck_assert(c3.flags & CD_CONTACT_LOCALIZED);
+                ck_assert((Vec3(c3.point[0], c3.point[1], c3.point[2]) - p).norm() < 5e-4);
+            }
+            found++;
+        }
+        ck_assert_msg(found >= 1, "%s: no tangent line clear of other shapes", ln);
+    }
+}
+END_TEST
+
+START_TEST(test_line_misses)
+{
+    Rig r;
+    load_rig(r);
+    r.pose(kQ[0]);
+    /* A force 2 m beside the robot, on every segment. */
+    for (int s = 0; s < r.lm.nsegments; s++) {
+        cd_contact c = locate(r, s, Vec3(2.0, 2.0, 0.5), Vec3(0, 0, -30));
+        ck_assert_msg(c.flags & CD_CONTACT_LINE_MISSES, "segment %d flags 0x%x", s, c.flags);
+        ck_assert(!(c.flags & CD_CONTACT_LOCALIZED));
+        ck_assert_int_eq(c.link, -1);
+    }
+    /* The UI handle's segment misses a line through the arm's link 3 that
+     * the structure segment hits: each segment sees only its own shapes. */
+    int ui = r.segment_index("ui_ft"), st = r.segment_index("base_ft");
+    Pose L3 = r.link_pose(r.link_index("panda_link3"));
+    Vec3 c3 = L3.R * Vec3(0, 0, -0.145) + L3.p;
+    cd_contact a = locate(r, st, c3, Vec3(0, 0, -30));
+    cd_contact b = locate(r, ui, c3, Vec3(0, 0, -30));
+    ck_assert(a.flags & CD_CONTACT_LOCALIZED);
+    ck_assert(b.flags & CD_CONTACT_LINE_MISSES);
+}
+END_TEST
+
+START_TEST(test_moments_and_weak_forces)
+{
+    Rig r;
+    load_rig(r);
+    r.pose(kQ[0]);
+    int s = r.segment_index("ee_ft");
+    const cd_segment_contact_cfg &sc = r.lm.cfg.seg[s];
+    cd_contact c;
+    /* Pure moment: no line of action. */
+    double pm[6] = {0, 0, 0, 0.3, -2.0, 4.0};
+    memset(&c, 0, sizeof c);
+    cd::loc::localize(r.lm, s, pm, r.nodes(), &c);
+    ck_assert(c.flags & CD_CONTACT_NO_FORCE);
+    ck_assert(!(c.flags & CD_CONTACT_LOCALIZED));
+    ck_assert(c.moment_unexplained[2] == 4.0);
+    /* A force below min_force: same answer. */
+    Pose H = r.link_pose(r.link_index("panda_hand"));
+    double w[6];
+    point_wrench(H.p, Vec3(0, 0, -0.5 * sc.min_force), w);
+    memset(&c, 0, sizeof c);
+    cd::loc::localize(r.lm, s, w, r.nodes(), &c);
+    ck_assert(c.flags & CD_CONTACT_NO_FORCE);
+    /* A wrench with a moment along the force (a screw): not a pure force.
+     * m·f̂ just above and just below the tolerance. */
+    Vec3 f(0, 0, -20);
+    for (double k : {1.2, 0.8}) {
+        point_wrench(H.p, f, w);
+        w[5] += -k * sc.moment_tol; /* along f̂ = -z */
+        memset(&c, 0, sizeof c);
+        cd::loc::localize(r.lm, s, w, r.nodes(), &c);
+        ck_assert(std::fabs(c.moment_along_force - k * sc.moment_tol) < 1e-9);
+        if (k > 1) {
+            ck_assert_msg(c.flags & CD_CONTACT_NOT_PURE_FORCE, "flags 0x%x", c.flags);
+            ck_assert(!(c.flags & CD_CONTACT_LOCALIZED));
+        } else {
+            /* Within tolerance: localized, and the moment it cannot explain
+             * is exactly the part along the force. */
+            ck_assert(c.flags & CD_CONTACT_LOCALIZED);
+            Vec3 mu(c.moment_unexplained[0], c.moment_unexplained[1], c.moment_unexplained[2]);
+            ck_assert((mu - Vec3(0, 0, -k * sc.moment_tol)).norm() < 1e-9);
+        }
+    }
+}
+END_TEST
+
+extern "C" Suite *suite_localize(void)
+{
+    Suite *s = suite_create("localize");
+    TCase *tc = tcase_create("rig");
+    tcase_set_timeout(tc, 120);
+    tcase_add_loop_test(tc, test_rig_surface_points, 0, 4);
+    tcase_add_test(tc, test_first_entry_wins);
+    tcase_add_test(tc, test_pulling_force);
+    tcase_add_test(tc, test_tangential_force);
+    tcase_add_test(tc, test_line_misses);
+    tcase_add_test(tc, test_moments_and_weak_forces);
+    suite_add_tcase(s, tc);
+    return s;
+}
