@@ -82,6 +82,8 @@ int cd_candump_parse(const char *line, size_t len, cd_candump_rec *rec, char *er
 		frac *= 10;
 	if (i >= len || line[i] != ')')
 		return fail(err, errsz, i, line, len, "')' closing the timestamp");
+	if (sec > 9223372035ull) /* the time in ns must fit an int64 */
+		return fail(err, errsz, d0, line, len, "seconds below 9223372036");
 	i++;
 	f->t_ns = (int64_t)(sec * 1000000000ull + frac);
 

@@ -18,14 +18,14 @@ INSTALL_BINS += $(BIN)/contactd-dbc
 DRV_TEST_SRCS := $(sort $(wildcard tests/unit/drivers/*.c))
 DRV_TEST_OBJS := $(patsubst %.c,$(OBJ)/%.c.o,$(DRV_TEST_SRCS))
 $(OBJ)/tests/unit/drivers/%.c.o: CFLAGS += $(call pkgcflags,check)
-$(BIN)/test_drivers: $(DRV_TEST_OBJS) $(LIB)/libcontactd_drivers.a | $(BIN)/contactd-dbc $(DRV_FUZZERS)
+DRV_FUZZERS := $(BIN)/fuzz_dbc $(BIN)/fuzz_frame $(BIN)/fuzz_candump
+$(BIN)/test_drivers: $(DRV_TEST_OBJS) $(LIB)/libcontactd_drivers.a $(BIN)/contactd-dbc $(DRV_FUZZERS)
 	@mkdir -p $(@D)
 	$(CC) $(LDFLAGS) -o $@ $(DRV_TEST_OBJS) $(LIB)/libcontactd_drivers.a $(call pkglibs,check) $(LDLIBS)
 UNIT_RUNNERS += $(BIN)/test_drivers
 
 # libFuzzer targets, built with clang from the library sources directly so the
 # whole decoder is instrumented.
-DRV_FUZZERS := $(BIN)/fuzz_dbc $(BIN)/fuzz_frame $(BIN)/fuzz_candump
 FUZZ_CC ?= clang
 FUZZ_FLAGS := -std=gnu11 -g -O1 -fsanitize=fuzzer,address,undefined -fno-sanitize-recover=undefined \
               -D_GNU_SOURCE -I.

@@ -1,0 +1,147 @@
+/* The RT path allocates nothing: malloc/calloc/realloc are counted while the
+ * decode, device, candump and bus-load functions run on the rig's traffic. */
+#include <stdlib.h>
+#include <string.h>
+
+#include "drivers/busload.h"
+#include "drivers/candump.h"
+#include "drivers/devices.h"
+#include "suites.h"
+
+extern void *__libc_malloc(size_t);
+extern void *__libc_calloc(size_t, size_t);
+extern void *__libc_realloc(void *, size_t);
+extern void *__libc_memalign(size_t, size_t);
+
+static volatile int counting;
+static volatile long n_alloc;
+
+void *malloc(size_t n)
+{
+	if (counting)
+		n_alloc++;
+	return __libc_malloc(n);
+}
+void *calloc(size_t a, size_t b)
+{
+	if (counting)
+		n_alloc++;
+	return __libc_calloc(a, b);
+}
+void *realloc(void *p, size_t n)
+{
+	if (counting)
+		n_alloc++;
+	return __libc_realloc(p, n);
+}
+
+/* Rig device configuration as the daemon would build it. */
+static int rig_devset(cd_dbc *db, cd_devset **ds, char *err, size_t errsz)
+{
+	cd_joint_config j[7];
+	static const char *jm[7] = {"BASE_HUB", "SHOULDER_HUB", "SHOULDER_HUB", "SHOULDER_HUB",
+	                            "WRIST_HUB", "WRIST_HUB", "WRIST_HUB"};
+	static const char *js[7] = {"BASE_SEQ", "SHOULDER_SEQ", "SHOULDER_SEQ", "SHOULDER_SEQ",
+	                            "WRIST_SEQ", "WRIST_SEQ", "WRIST_SEQ"};
+	memset(j, 0, sizeof j);
+	for (int k = 0; k < 7; k++) {
+		snprintf(j[k].name, sizeof j[k].name, "panda_joint%d", k + 1);
+		cd_sig_cfg *c[3] = {&j[k].pos, &j[k].vel, &j[k].tau};
+		const char *suf[3] = {"POS", "VEL", "TAU"};
+		for (int i = 0; i < 3; i++) {
+			snprintf(c[i]->message, CD_NAME_MAX, "%s", jm[k]);
+			snprintf(c[i]->signal, CD_NAME_MAX, "J%d_%s", k + 1, suf[i]);
+			c[i]->max_age_ns = 375000;
+		}
+		snprintf(j[k].seq.message, CD_NAME_MAX, "%s", jm[k]);
+		snprintf(j[k].seq.signal, CD_NAME_MAX, "%s", js[k]);
+	}
+	cd_ft_config f[3];
+	memset(f, 0, sizeof f);
+	static const char *fn[3] = {"base_ft", "ee_ft", "ui_ft"}, *fp[3] = {"BASE_FT", "EE_FT", "UI_FT"},
+	                  *fm[3] = {"BASE_HUB", "TOOL_HUB", "TOOL_HUB"},
+	                  *fs[3] = {"BASE_SEQ", "TOOL_SEQ", "TOOL_SEQ"};
+	for (int s = 0; s < 3; s++) {
+		snprintf(f[s].name, sizeof f[s].name, "%s", fn[s]);
+		for (int k = 0; k < 6; k++) {
+			snprintf(f[s].gauge[k].message, CD_NAME_MAX, "%s", fm[s]);
+			snprintf(f[s].gauge[k].signal, CD_NAME_MAX, "%s_G%d", fp[s], k);
+			f[s].gauge[k].max_age_ns = 375000;
+			for (int i = 0; i < 6; i++)
+				f[s].calib[k][i] = (i == k ? 1e-3 : 1e-5 * (i + 1));
+		}
+		snprintf(f[s].seq[0].message, CD_NAME_MAX, "%s", fm[s]);
+		snprintf(f[s].seq[0].signal, CD_NAME_MAX, "%s", fs[s]);
+	}
+	return cd_devset_init(ds, db, j, 7, f, 3, NULL, 0, err, errsz);
+}
+
+START_TEST(rt_path_allocates_nothing)
+{
+	cd_dbc db;
+	cd_devset *ds;
+	char err[256];
+	ck_assert_msg(cd_dbc_load(&db, RIG_DBC, err, sizeof err) == 0, "%s", err);
+	ck_assert_msg(rig_devset(&db, &ds, err, sizeof err) == 0, "%s", err);
+	cd_frame fr[4];
+	for (uint32_t k = 0; k < 4; k++) {
+		memset(&fr[k], 0, sizeof fr[k]);
+		fr[k].id = db.messages[k].id;
+		fr[k].len = 32;
+		fr[k].flags = CD_FRAME_FD | CD_FRAME_BRS;
+		for (int b = 0; b < 32; b++)
+			fr[k].data[b] = (uint8_t)(b * 7 + k);
+		fr[k].data[3] = 0; /* keep joint positions inside [-4, 4] rad */
+		fr[k].data[5] = 0;
+	}
+	char line[CD_CANDUMP_LINE_MAX];
+	cd_candump_rec rec;
+	double vals[16];
+	uint8_t st[16];
+	n_alloc = 0;
+	counting = 1;
+	for (int tick = 0; tick < 200; tick++) {
+		for (int k = 0; k < 4; k++) {
+			fr[k].t_ns = 1000000000LL + tick * 125000LL;
+			fr[k].data[0] = (uint8_t)tick;
+			cd_devset_feed(ds, &fr[k]);
+			cd_dbc_decode(&db.messages[k], &db, &fr[k], vals, st, NULL);
+			int n = cd_candump_format(&fr[k], "vcan0", line, sizeof line);
+			cd_candump_parse(line, (size_t)n, &rec, err, sizeof err);
+		}
+		cd_devset_update(ds, 1000000000LL + tick * 125000LL + 50000);
+		cd_joint_sample js;
+		cd_ft_sample fs;
+		cd_devset_joint(ds, 3, &js);
+		cd_devset_ft(ds, 2, &fs);
+		if (tick == 100)
+			cd_devset_ft_tare(ds, 0, 10);
+		cd_busload_msg bm;
+		cd_busload_from_dbc(&db.messages[0], 8000, &bm);
+		(void)cd_busload(&bm, 1, 1e6, 8e6);
+	}
+	counting = 0;
+	ck_assert_int_eq(n_alloc, 0);
+	/* The counter does count: a control allocation is seen. */
+	counting = 1;
+	void *p = malloc(16);
+	counting = 0;
+	free(p);
+	ck_assert_int_eq(n_alloc, 1);
+	cd_dev_stats ds_st;
+	cd_devset_dev_stats(ds, 'f', 0, &ds_st);
+	ck_assert_uint_eq(ds_st.samples, 200);
+	ck_assert_uint_eq(ds_st.seq_gaps, 0);
+	cd_devset_free(ds);
+	cd_dbc_free(&db);
+}
+END_TEST
+
+Suite *suite_rt(void)
+{
+	Suite *s = suite_create("rt");
+	TCase *tc = tcase_create("no-alloc");
+	tcase_add_test(tc, rt_path_allocates_nothing);
+	suite_add_tcase(s, tc);
+	return s;
+}
