@@ -62,11 +62,13 @@ include $(sort $(wildcard */module.mk */*/module.mk))
 
 all: $(BINS) $(UNIT_RUNNERS) $(HIL_TESTS)
 
-$(OBJ)/%.c.o: %.c
+# Every object waits for lcm-gen (order-only: cheap, and no include of a
+# generated header can race it under -j).
+$(OBJ)/%.c.o: %.c | $(LCM_STAMP)
 	@mkdir -p $(@D)
 	$(CC) $(CPPFLAGS) $(CFLAGS) -c $< -o $@
 
-$(OBJ)/%.cpp.o: %.cpp
+$(OBJ)/%.cpp.o: %.cpp | $(LCM_STAMP)
 	@mkdir -p $(@D)
 	$(CXX) $(CPPFLAGS) $(CXXFLAGS) -c $< -o $@
 
