@@ -76,12 +76,16 @@ void cdd_health_update(cdd_health *h, const cdd_health_in *in, int64_t tick,
 	/* Sensors: validity with settling; remember the first newly bad one. */
 	int new_bad = -1, new_cause = 0, all_valid = 1, first_invalid = -1;
 	int64_t new_age = -1;
+	/* Settling matters only while the observer runs through a gap; leaving INIT
+	 * or FAULT resets it, so fresh data is enough there. */
+	int64_t settle = (h->state == CDD_STATE_INIT || h->state == CDD_STATE_FAULT)
+			 ? c->recover_ticks : c->sensor_settle_ticks;
 	for (int s = 0; s < c->nsensors; s++) {
 		int fin = in->sensor_finite[s];
 		int fresh = fin && age_ok(in->sensor_age_ns[s], c->sensor_max_age_ns[s]);
 		if (fresh) {
 			h->sensor_run[s]++;
-			if (h->sensor_run[s] >= c->sensor_settle_ticks) {
+			if (h->sensor_run[s] >= settle) {
 				h->sensor_valid[s] = 1;
 				h->sensor_reported[s] = 0;
 			}

@@ -5,9 +5,11 @@
  *   any ──(a joint stale or non-finite)──► FAULT ──(joints fresh for recover ticks)──► RUNNING/DEGRADED
  *   INIT ──(no complete joint data within init timeout)──► FAULT
  *
- * A sensor becomes valid only after it has been fresh for `sensor_settle_ticks`
- * consecutive ticks, so the residual has settled after the gap (the observer is a
- * first-order filter, error decays with its gain). The observer must be reset when
+ * A sensor that went stale while the observer ran becomes valid only after it has
+ * been fresh for `sensor_settle_ticks` consecutive ticks, so its residual has
+ * settled after the gap (the observer is a first-order filter; the error decays
+ * with its gain). In INIT and FAULT, which end with an observer reset,
+ * `recover_ticks` of fresh data suffice. The observer must be reset when
  * cdd_health_update() reports `reset_observer` (leaving INIT or FAULT).
  * Pure logic on caller-owned structs: real-time safe. Causes are codes plus an index
  * and an age, turned into text by cdd_health_cause_text() outside the loop.

@@ -733,9 +733,10 @@ void cdd_loop_run_offline(cdd_loop *L, void (*drain_fn)(void *), void *arg)
 		int64_t t = t0 + (int64_t)llround((double)k * L->period_ns);
 		if (t > tend)
 			break;
-		if (cdd_ring_count(&L->ring) >= cdd_ring_capacity(&L->ring))
-			drain_fn(arg);
 		cdd_loop_tick(L, t, t);
+		/* Consumed after every tick, as the LCM thread would: commands and
+		 * tare results act at the same ticks in every run. */
+		drain_fn(arg);
 	}
 	drain_fn(arg);
 }

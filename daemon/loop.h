@@ -191,8 +191,8 @@ int cdd_rt_setup(cdd_loop *L, char *report, size_t replen);
 void cdd_loop_run_live(cdd_loop *L, int64_t max_ticks);
 
 /* Offline: ticks from the first log frame to one period past the last, as fast as
- * the consumer keeps up: `drain` is called whenever the ring is full and after the
- * last tick, so no record is dropped and the output is deterministic. */
+ * the consumer keeps up: `drain` is called after every tick, so no record is
+ * dropped and the output (commands and tare results included) is deterministic. */
 void cdd_loop_run_offline(cdd_loop *L, void (*drain)(void *), void *arg);
 
 /* Ends cdd_loop_run_live from another thread or a signal handler. */

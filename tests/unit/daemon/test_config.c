@@ -1,0 +1,239 @@
+/* Configuration errors: each mutation of the reference rig's YAML is refused with
+ * "FILE:LINE: key 'a.b': expected ..., got ..." naming the right line and key.
+ * The files are written to a temporary directory beside links to the rig's URDF
+ * and DBC. */
+#include <errno.h>
+#include <limits.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <unistd.h>
+#include "core/contactd_core.h"
+#include "daemon/config.h"
+#include "daemon/loop.h"
+#include "suites.h"
+
+static char tmpdir[64];
+static char *rig;          /* config/rig.yaml text */
+
+static char *slurp(const char *path)
+{
+	FILE *f = fopen(path, "rb");
+	ck_assert_msg(f != NULL, "cannot open %s", path);
+	fseek(f, 0, SEEK_END);
+	long n = ftell(f);
+	fseek(f, 0, SEEK_SET);
+	char *s = malloc((size_t)n + 1);
+	ck_assert_int_eq(fread(s, 1, (size_t)n, f), (size_t)n);
+	s[n] = 0;
+	fclose(f);
+	return s;
+}
+
+static void setup(void)
+{
+	snprintf(tmpdir, sizeof tmpdir, "/tmp/cdd-config-XXXXXX");
+	ck_assert_ptr_nonnull(mkdtemp(tmpdir));
+	char cwd[PATH_MAX], a[PATH_MAX + 64], b[PATH_MAX + 64];
+	ck_assert_ptr_nonnull(getcwd(cwd, sizeof cwd));
+	const char *files[] = { "rig.urdf", "rig.dbc" };
+	for (int i = 0; i < 2; i++) {
+		snprintf(a, sizeof a, "%s/config/%s", cwd, files[i]);
+		snprintf(b, sizeof b, "%s/%s", tmpdir, files[i]);
+		ck_assert_int_eq(symlink(a, b), 0);
+	}
+	rig = slurp("config/rig.yaml");
+}
+
+static void teardown(void)
+{
+	char cmd[128];
+	snprintf(cmd, sizeof cmd, "rm -rf %s", tmpdir);
+	if (system(cmd) != 0)
+		perror("rm");
+	free(rig);
+}
+
+/* Writes rig.yaml with the first `from` (after the first occurrence of `after`,
+ * if given) replaced by `to`; returns the 1-based line where `to` begins. */
+static int write_mutated(const char *after, const char *from, const char *to, char *path, size_t len)
+{
+	const char *base = rig;
+	if (after) {
+		base = strstr(rig, after);
+		ck_assert_msg(base != NULL, "anchor '%s' not in rig.yaml", after);
+	}
+	const char *p = strstr(base, from);
+	ck_assert_msg(p != NULL, "'%s' not in rig.yaml", from);
+	int line = 1;
+	for (const char *q = rig; q < p; q++)
+		line += *q == '\n';
+	/* A replacement that starts with newlines begins on a later line. */
+	for (const char *q = to; *q == '\n'; q++)
+		line++;
+	snprintf(path, len, "%s/rig.yaml", tmpdir);
+	FILE *f = fopen(path, "w");
+	fwrite(rig, 1, (size_t)(p - rig), f);
+	fputs(to, f);
+	fputs(p + strlen(from), f);
+	fclose(f);
+	return line;
+}
+
+/* Loads and binds like the daemon does before touching a bus. */
+static int load_all(const char *path, char *err, size_t len)
+{
+	static cdd_config c;
+	static cdd_loop L;
+	int rc = cdd_config_load(path, &c, err, len);
+	if (rc)
+		return rc;
+	cd_model *m = NULL;
+	rc = cd_model_load(path, &m, err, len);
+	if (rc)
+		return rc;
+	rc = cdd_loop_init(&L, &c, m, false, err, len);
+	if (rc == 0) {
+		char rep[1024];
+		rc = cdd_loop_busload(&L, rep, sizeof rep, err, len);
+		cdd_loop_free(&L);
+	}
+	cd_model_free(m);
+	return rc;
+}
+
+static void expect(const char *after, const char *from, const char *to, int line_delta,
+		   const char *key, const char *what)
+{
+	char path[128], err[1024], want[512];
+	int line = write_mutated(after, from, to, path, sizeof path) + line_delta;
+	int rc = load_all(path, err, sizeof err);
+	ck_assert_msg(rc < 0, "mutation '%s' -> '%s' was accepted", from, to);
+	if (key)
+		snprintf(want, sizeof want, "%s:%d: key '%s': ", path, line, key);
+	else
+		snprintf(want, sizeof want, "%s:%d: ", path, line);
+	ck_assert_msg(strncmp(err, want, strlen(want)) == 0, "expected prefix '%s', got '%s'", want, err);
+	ck_assert_msg(strstr(err, what) != NULL, "expected '%s' in '%s'", what, err);
+}
+
+START_TEST(t_rig_is_valid)
+{
+	char err[1024] = "";
+	ck_assert_msg(load_all("config/rig.yaml", err, sizeof err) == 0, "%s", err);
+	cdd_config c;
+	ck_assert_int_eq(cdd_config_load("config/rig.yaml", &c, err, sizeof err), 0);
+	ck_assert_int_eq(c.nbuses, 4);
+	ck_assert_int_eq(c.njoints, 7);
+	ck_assert_int_eq(c.nft, 3);
+	ck_assert_str_eq(c.lcm.url, "udpm://239.255.76.67:7667?ttl=0");
+	ck_assert_int_eq(c.commands.enabled, 0);
+	ck_assert_int_eq(c.joint[2].tau.max_age_ns, 375000);
+	ck_assert_str_eq(c.joint[2].tau.message, "SHOULDER_HUB");
+	ck_assert_str_eq(c.joint[2].tau.signal, "J3_TAU");
+	ck_assert(c.ft[2].calib[1][1] == 0.00101364);
+	/* The core's convention for ee_ft: rotation about z by pi/2. */
+	ck_assert_int_eq(c.nsensor_conv, 3);
+	ck_assert_int_eq(c.sensor_conv[2].sign, -1);
+	ck_assert(c.sensor_conv[2].R[1] < -0.999999 && c.sensor_conv[2].R[3] > 0.999999);
+}
+END_TEST
+
+START_TEST(t_errors_scalar)
+{
+	expect("\nrt:", "priority: 80", "priority: 150", 0, "rt.priority",
+	       "expected an integer in 1..99, got '150'");
+	expect("\nrt:", "  priority: 80", "  priority: 80\n  prio: 3", 1, "rt.prio",
+	       "got unknown key 'prio'");
+	expect("\nrt:", "ring_capacity: 4096", "ring_capacity: 1000", 0, "rt.ring_capacity",
+	       "expected a power of two, got 1000");
+	expect("\nrt:", "require: false", "require: maybe", 0, "rt.require",
+	       "expected true or false, got 'maybe'");
+	expect("\nlcm:", "url: \"udpm://239.255.76.67:7667?ttl=0\"", "url: \"tcp://host\"", 0,
+	       "lcm.url", "expected an LCM provider URL");
+	expect("\nlcm:", "status: CONTACTD_STATUS", "status: CONTACTD_RESIDUAL", -1, "lcm.channels",
+	       "expected distinct channel names");
+	expect("\nft_bias:", "mode: config", "mode: sometimes", 0, "ft_bias.mode",
+	       "expected config | auto | none, got 'sometimes'");
+	expect("\nhealth:", "recover_ms: 1 ", "recover_ms: -1 ", 0, "health.recover_ms",
+	       "expected a number in 0..60000, got '-1'");
+	expect(NULL, "\ncommands:", "\ncomands:", 0, "(top level).comands",
+	       "got unknown key 'comands'");
+}
+END_TEST
+
+START_TEST(t_errors_devices_buses)
+{
+	expect(NULL, "torque: BASE_HUB.J1_TAU", "torque: J1_TAU", 0, "devices.joints[0].torque",
+	       "expected MESSAGE.SIGNAL, got 'J1_TAU'");
+	expect(NULL, "max_age_us: 375}", "max_age_us: -5}", 0, "devices.joints[0].max_age_us",
+	       "expected a number in 1..1e+07, got '-5'");
+	expect(NULL, "- [0.00031564, -0.00232726, 0.000349196, -0.00205743, 0.000367191, 0.00425514]",
+	       "- [0.00031564, -0.00232726, 0.000349196, -0.00205743, 0.000367191]", 0,
+	       "devices.ft[0].calibration[0]", "expected a list of 6 numbers, got a list of 5");
+	expect(NULL, "      bias: [0, 0, 0, 0, 0, 0]\n", "", -12, "devices.ft[0].bias",
+	       "expected a bias (6 numbers) with ft_bias.mode: config");
+	expect(NULL, "iface: vcan0, fd: true,", "iface: vcan0, fd: false,", 0,
+	       "buses[0].data_bitrate", "expected no data bit rate on a classic bus");
+	expect(NULL, "iface: vcan1", "iface: vcan0", 0, "buses[1].iface",
+	       "expected each interface once, got 'vcan0' twice");
+	expect(NULL, "- {name: can0, iface: vcan0, fd: true, bitrate: 1000000, data_bitrate: 8000000,\n     rate_hz: 8000,",
+	       "- {name: can0, iface: vcan0, fd: true, bitrate: 1000000, data_bitrate: 8000000,\n     rate_hz: 8000, speed: 3,",
+	       1, "buses[0].speed", "got unknown key 'speed'");
+}
+END_TEST
+
+START_TEST(t_errors_bind)
+{
+	/* Checked against the DBC and the model after parsing. */
+	expect(NULL, "messages: [BASE_HUB]", "messages: [BASE_HUBX]", 0, "buses[0].messages",
+	       "got 'BASE_HUBX'");
+}
+END_TEST
+
+START_TEST(t_errors_bind_messages)
+{
+	char path[128], err[1024];
+	write_mutated(NULL, "{name: panda_joint7,", "{name: panda_joint8,", path, sizeof path);
+	ck_assert_int_lt(load_all(path, err, sizeof err), 0);
+	ck_assert_msg(strstr(err, "key 'devices.joints': expected a joint module named 'panda_joint7'"),
+		      "%s", err);
+	write_mutated(NULL, "BASE_HUB.J1_VEL", "BASE_HUB.J1_VELO", path, sizeof path);
+	ck_assert_int_lt(load_all(path, err, sizeof err), 0);
+	ck_assert_msg(strstr(err, "J1_VELO") && strstr(err, "panda_joint1"), "%s", err);
+	/* 2 Mbit/s data phase: 32-byte frames every 125 us no longer fit. */
+	write_mutated(NULL, "iface: vcan0, fd: true, bitrate: 1000000, data_bitrate: 8000000",
+		      "iface: vcan0, fd: true, bitrate: 1000000, data_bitrate: 2000000", path, sizeof path);
+	ck_assert_int_eq(load_all(path, err, sizeof err), -E2BIG);
+	ck_assert_msg(strstr(err, "bus 'can0'") && strstr(err, "refusing to start"), "%s", err);
+	/* ... unless forced. */
+	write_mutated(NULL, "iface: vcan0, fd: true, bitrate: 1000000, data_bitrate: 8000000",
+		      "iface: vcan0, fd: true, force_load: true, bitrate: 1000000, data_bitrate: 2000000",
+		      path, sizeof path);
+	ck_assert_msg(load_all(path, err, sizeof err) == 0, "%s", err);
+	/* A YAML syntax error names its line. */
+	int line = write_mutated(NULL, "\nlcm:\n", "\nlcm:\n  url: [unclosed\n", path, sizeof path);
+	ck_assert_int_lt(load_all(path, err, sizeof err), 0);
+	char want[256];
+	snprintf(want, sizeof want, "%s:", path);
+	ck_assert_msg(strncmp(err, want, strlen(want)) == 0 && strstr(err, "YAML syntax error"), "%s", err);
+	(void)line;
+	ck_assert_int_eq(cdd_config_load("/nonexistent/x.yaml", &(cdd_config){0}, err, sizeof err), -ENOENT);
+	ck_assert_msg(strstr(err, "/nonexistent/x.yaml: cannot open configuration"), "%s", err);
+}
+END_TEST
+
+Suite *suite_config(void)
+{
+	Suite *s = suite_create("config");
+	TCase *tc = tcase_create("config");
+	tcase_add_checked_fixture(tc, setup, teardown);
+	tcase_add_test(tc, t_rig_is_valid);
+	tcase_add_test(tc, t_errors_scalar);
+	tcase_add_test(tc, t_errors_devices_buses);
+	tcase_add_test(tc, t_errors_bind);
+	tcase_add_test(tc, t_errors_bind_messages);
+	tcase_set_timeout(tc, 60);
+	suite_add_tcase(s, tc);
+	return s;
+}
