@@ -1,0 +1,329 @@
+/*
+ * tests/unit/core/test_isolation.cpp - segment wrenches over sensor trees,
+ * and three simultaneous contacts on the reference rig from exact wrenches.
+ *
+ * References: sensor residuals are built by summing the contact wrenches of
+ * every segment in a sensor's subtree (an ancestor walk, not the
+ * subtraction under test); joint residuals from a finite-difference
+ * Jacobian of the forward kinematics (τ = Σ (∂p_c/∂q)ᵀ f_c), independent of
+ * the axis formula the joint check uses.
+ */
+#include <cmath>
+#include <cstdio>
+#include <cstring>
+#include <random>
+#include <vector>
+
+#include "core/isolation.hpp"
+#include "tests/unit/core/alloc_count.h"
+#include "tests/unit/core/loc_test_util.h"
+
+#include <check.h>
+
+using namespace loctest;
+
+/* ---- generic trees -------------------------------------------------------- */
+
+START_TEST(test_random_trees)
+{
+    std::mt19937 g(3 + _i);
+    for (int trial = 0; trial < 200; trial++) {
+        const int n = 1 + (int)(g() % 8);
+        int parent[8], dof[8];
+        for (int s = 0; s < n; s++) {
+            parent[s] = s == 0 ? -1 : (int)(g() % (s + 1)) - 1; /* a forest, parents first */
+            dof[s] = (g() % 5 == 0) ? 1 : 6;
+        }
+        ck_assert(cd::iso::sensor_tree_valid(n, parent));
+        double truth[8][6], res[8][6], out[8][6];
+        std::normal_distribution<double> u(0, 10);
+        for (int s = 0; s < n; s++)
+            for (int i = 0; i < 6; i++)
+                truth[s][i] = u(g);
+        /* A sensor sees every segment whose sensor has it as an ancestor. */
+        for (int s = 0; s < n; s++) {
+            for (int i = 0; i < 6; i++)
+                res[s][i] = 0;
+            for (int t = 0; t < n; t++) {
+                bool below = false;
+                for (int a = t; a >= 0; a = parent[a])
+                    if (a == s)
+                        below = true;
+                if (below)
+                    for (int i = 0; i < 6; i++)
+                        res[s][i] += truth[t][i];
+            }
+        }
+        unsigned char partial[8];
+        cd::iso::segment_wrenches(n, parent, dof, res, out, partial);
+        for (int s = 0; s < n; s++) {
+            for (int i = 0; i < 6; i++)
+                ck_assert_msg(std::fabs(out[s][i] - truth[s][i]) < 1e-9, "tree trial %d segment %d", trial, s);
+            bool expect_partial = dof[s] != 6;
+            for (int c = 0; c < n; c++)
+                if (parent[c] == s && dof[c] != 6)
+                    expect_partial = true;
+            ck_assert_int_eq(partial[s], expect_partial);
+        }
+    }
+    int loop[3] = {2, 0, 1};
+    ck_assert(!cd::iso::sensor_tree_valid(3, loop));
+    int self[2] = {-1, 1};
+    ck_assert(!cd::iso::sensor_tree_valid(2, self));
+    int range[2] = {-1, 5};
+    ck_assert(!cd::iso::sensor_tree_valid(2, range));
+}
+END_TEST
+
+START_TEST(test_sensor_to_base)
+{
+    /* A force at point c; a sensor at (R, p) measures it as f_s = Rᵀf,
+     * m_s = Rᵀ((c − p) × f). Converted, it must be (f, c × f). */
+    std::mt19937 g(9);
+    for (int k = 0; k < 100; k++) {
+        Mat3 R = Eigen::Quaterniond(Eigen::Vector4d(rand_unit(g).x(), rand_unit(g).y(), rand_unit(g).z(), 0.7)
+                                        .normalized())
+                     .toRotationMatrix();
+        Vec3 p = rand_unit(g) * 0.8, c = rand_unit(g) * 0.5, f = rand_unit(g) * 30;
+        Vec3 fs = R.transpose() * f, ms = R.transpose() * ((c - p).cross(f));
+        double ws[6] = {fs.x(), fs.y(), fs.z(), ms.x(), ms.y(), ms.z()}, wb[6];
+        cd::iso::wrench_sensor_to_base(R, p, ws, wb);
+        Vec3 mb = c.cross(f);
+        for (int i = 0; i < 3; i++) {
+            ck_assert(std::fabs(wb[i] - f[i]) < 1e-12);
+            ck_assert(std::fabs(wb[3 + i] - mb[i]) < 1e-12);
+        }
+        /* moment_about(c) of the base wrench: a force through c has none. */
+        ck_assert(cd::iso::moment_about(wb, c).norm() < 1e-12);
+    }
+}
+END_TEST
+
+/* ---- three contacts on the rig -------------------------------------------- */
+
+struct Contact {
+    int seg, link;
+    Vec3 p_link; /* point in the link frame */
+    Vec3 f;      /* base frame */
+};
+
+/* Base-frame point of a contact at the rig's current pose. */
+static Vec3 contact_point(const Rig &r, const Contact &c)
+{
+    Pose L = r.link_pose(c.link);
+    return L.R * c.p_link + L.p;
+}
+
+/* Sensor residuals (base frame, moment about base origin) of the contacts:
+ * each sensor carries every contact on a link distal to it. */
+static void sensor_residuals(const Rig &r, const std::vector<Contact> &cs, double res[][6])
+{
+    int ns = r.lm.nsegments;
+    for (int s = 0; s < ns; s++)
+        for (int i = 0; i < 6; i++)
+            res[s][i] = 0;
+    for (const Contact &c : cs) {
+        double w[6];
+        point_wrench(contact_point(r, c), c.f, w);
+        for (int s = c.seg; s >= 0; s = cd_model_sensor_parent(r.m, s))
+            for (int i = 0; i < 6; i++)
+                res[s][i] += w[i];
+    }
+}
+
+/* τ = Σ (∂p_c/∂q)ᵀ f_c by central differences of the forward kinematics. */
+static void joint_residuals(Rig &r, const double *q0, const std::vector<Contact> &cs, double *tau)
+{
+    int n = cd_model_joint_count(r.m);
+    double q[CD_MAX_JOINTS];
+    for (int j = 0; j < n; j++) {
+        tau[j] = 0;
+        for (int k = 0; k < n; k++)
+            q[k] = q0[k];
+        const double h = 1e-6;
+        q[j] = q0[j] + h;
+        r.pose(q);
+        std::vector<Vec3> plus;
+        for (const Contact &c : cs)
+            plus.push_back(contact_point(r, c));
+        q[j] = q0[j] - h;
+        r.pose(q);
+        for (size_t i = 0; i < cs.size(); i++)
+            tau[j] += ((plus[i] - contact_point(r, cs[i])) / (2 * h)).dot(cs[i].f);
+    }
+    r.pose(q0);
+}
+
+/* A pushing contact on a shape of `link_name`, sampled like the surface
+ * test (exposed point, inward force, clear line before it). */
+static Contact sample_contact(const Rig &r, const char *link_name, double force, std::mt19937 &g)
+{
+    int link = r.link_index(link_name), s = cd_model_link_segment(r.m, link);
+    ck_assert(link >= 0 && s >= 0);
+    std::vector<int> shapes = r.segment_shapes(s);
+    for (int attempt = 0; attempt < 5000; attempt++) {
+        int k = shapes[g() % shapes.size()];
+        if (r.lm.shapes[k].link != link)
+            continue;
+        Vec3 xs, ns;
+        surface_point(r.lm.shapes[k], g, &xs, &ns);
+        Pose S = r.shape_pose(k);
+        Vec3 p = S.R * xs + S.p, n = S.R * ns;
+        if (r.inside(shapes, p, 5e-4, nullptr, k))
+            continue;
+        Vec3 t = rand_unit(g);
+        t = (t - t.dot(n) * n).normalized();
+        Vec3 d = (-std::cos(0.4) * n + std::sin(0.4) * t).normalized();
+        double a;
+        int kk;
+        if (r.march_entry(shapes, p, d, -1.2, -1e-3, 5e-4, &a, &kk) || r.inside(shapes, p - 1.2 * d, 0))
+            continue;
+        Pose L = r.link_pose(link);
+        return Contact{s, link, L.R.transpose() * (p - L.p), force * d};
+    }
+    ck_abort_msg("no contact sample on %s", link_name);
+    return Contact{};
+}
+
+START_TEST(test_three_contacts)
+{
+    Rig r;
+    ck_assert_msg(r.load(), "%s", r.err);
+    const double *q = kQ[_i];
+    r.pose(q);
+    std::mt19937 g(21 + _i);
+    std::vector<Contact> cs = {sample_contact(r, "panda_link3", 30, g), sample_contact(r, "ui_handle", 15, g),
+                               sample_contact(r, "panda_hand", 20, g)};
+    double res[CD_MAX_SENSORS][6], tau[CD_MAX_JOINTS];
+    sensor_residuals(r, cs, res);
+    joint_residuals(r, q, cs, &tau[0]);
+    cd::loc::State st;
+    cd::loc::reset(&st);
+    cd_contacts out;
+    int on = 0;
+    for (int s = 0; s < r.lm.nsegments; s++)
+        on = std::max(on, r.lm.cfg.seg[s].on_ticks);
+    int detect_events = 0;
+    for (int t = 0; t < on; t++) {
+        cd::loc::step(r.lm, &st, res, tau, r.nodes(), &out);
+        for (int e = 0; e < out.nevents; e++) {
+            ck_assert_int_eq(out.event[e].kind, CD_CONTACT_EVENT_DETECT);
+            ck_assert(out.event[e].tick == (uint64_t)r.lm.cfg.seg[out.event[e].segment].on_ticks);
+            detect_events++;
+        }
+    }
+    ck_assert_int_eq(detect_events, 3);
+    ck_assert_int_eq(out.nactive, 3);
+    for (const Contact &c : cs) {
+        const cd_contact &o = out.contact[c.seg];
+        ck_assert_msg((o.flags & CD_CONTACT_ACTIVE) && (o.flags & CD_CONTACT_LOCALIZED),
+                      "segment %s flags 0x%x", cd_model_segment_name(r.m, c.seg), o.flags);
+        ck_assert_int_eq(o.link, c.link);
+        Vec3 p = contact_point(r, c);
+        double e = (Vec3(o.point[0], o.point[1], o.point[2]) - p).norm();
+        ck_assert_msg(e < 5e-4, "%s: point off by %.3f mm", cd_model_link_name(r.m, c.link), e * 1e3);
+        for (int i = 0; i < 3; i++)
+            ck_assert(std::fabs(o.force[i] - c.f[i]) < 1e-9);
+        ck_assert_msg((o.flags & CD_CONTACT_JOINT_CHECKED) && !(o.flags & CD_CONTACT_JOINT_MISMATCH),
+                      "%s: joint check flags 0x%x last %d expected %d", cd_model_link_name(r.m, c.link), o.flags,
+                      o.last_joint, o.expected_joint);
+        ck_assert(o.since_tick == (uint64_t)r.lm.cfg.seg[c.seg].on_ticks);
+        fprintf(stderr, "3 contacts q%d: %-12s error %.4f mm, last joint %d, expected %d\n", _i,
+                cd_model_link_name(r.m, c.link), e * 1e3, o.last_joint, o.expected_joint);
+    }
+    /* Independent check of the check's own torque model: the predicted
+     * torques of each located contact match the finite-difference ones. */
+    for (const Contact &c : cs) {
+        double w[6], pred[CD_MAX_JOINTS], fd[CD_MAX_JOINTS];
+        point_wrench(contact_point(r, c), c.f, w);
+        cd::loc::joint_torques(r.lm, r.nodes(), c.link, w, pred);
+        joint_residuals(r, q, {c}, fd);
+        for (int j = 0; j < cd_model_joint_count(r.m); j++)
+            ck_assert_msg(std::fabs(pred[j] - fd[j]) < 1e-6, "joint %d: %g vs %g", j, pred[j], fd[j]);
+    }
+    /* A torque on joint 7 that no located contact explains: the structure
+     * and UI contacts (on links joint 7 does not move) disagree with it. */
+    tau[6] += 5.0;
+    cd::loc::step(r.lm, &st, res, tau, r.nodes(), &out);
+    ck_assert(out.contact[cs[0].seg].flags & CD_CONTACT_JOINT_MISMATCH);
+    ck_assert(out.contact[cs[1].seg].flags & CD_CONTACT_JOINT_MISMATCH);
+    ck_assert_int_eq(out.contact[cs[0].seg].last_joint, 6);
+    ck_assert(out.joint_significant & (1u << 6));
+}
+END_TEST
+
+/* The whole contact step with three contacts allocates nothing. */
+START_TEST(test_step_no_alloc)
+{
+    Rig r;
+    ck_assert_msg(r.load(), "%s", r.err);
+    r.pose(kQ[0]);
+    std::mt19937 g(5);
+    std::vector<Contact> cs = {sample_contact(r, "panda_link1", 30, g), sample_contact(r, "ui_handle", 15, g),
+                               sample_contact(r, "panda_leftfinger", 20, g)};
+    double res[CD_MAX_SENSORS][6], tau[CD_MAX_JOINTS];
+    sensor_residuals(r, cs, res);
+    joint_residuals(r, kQ[0], cs, tau);
+    cd::loc::State st;
+    cd::loc::reset(&st);
+    cd_contacts out;
+    /* The libccd engine too: force it on a copy of the model. */
+    cd::loc::Model ccd_model = r.lm;
+    for (auto &s : ccd_model.shapes)
+        s.engine = cd::geom::Engine::Ccd;
+    cd::loc::State st2;
+    cd::loc::reset(&st2);
+    cd_contacts out2;
+    long before = cd_test_alloc_count();
+    Eigen::internal::set_is_malloc_allowed(false);
+    for (int t = 0; t < 50; t++) {
+        cd::loc::step(r.lm, &st, res, tau, r.nodes(), &out);
+        cd::loc::step(ccd_model, &st2, res, tau, r.nodes(), &out2);
+    }
+    Eigen::internal::set_is_malloc_allowed(true);
+    long after = cd_test_alloc_count();
+    ck_assert_msg(after == before, "%ld allocations in 100 contact steps", after - before);
+    ck_assert_int_eq(out.nactive, 3);
+    for (const cd_contact *o : {&out.contact[0], &out.contact[1], &out.contact[2]})
+        ck_assert(o->flags & CD_CONTACT_LOCALIZED);
+    for (int s = 0; s < 3; s++)
+        ck_assert((Vec3(out.contact[s].point[0], out.contact[s].point[1], out.contact[s].point[2]) -
+                   Vec3(out2.contact[s].point[0], out2.contact[s].point[1], out2.contact[s].point[2]))
+                      .norm() < 1e-4);
+}
+END_TEST
+
+START_TEST(test_rig_tree)
+{
+    Rig r;
+    ck_assert_msg(r.load(), "%s", r.err);
+    int b = r.segment_index("base_ft"), u = r.segment_index("ui_ft"), e = r.segment_index("ee_ft");
+    ck_assert(b >= 0 && u >= 0 && e >= 0);
+    ck_assert_int_eq(r.lm.seg_parent[b], -1);
+    ck_assert_int_eq(r.lm.seg_parent[u], b);
+    ck_assert_int_eq(r.lm.seg_parent[e], b);
+    /* Segment membership of the rig's links. */
+    ck_assert_int_eq(cd_model_link_segment(r.m, r.link_index("rig_mount")), -1);
+    ck_assert_int_eq(cd_model_link_segment(r.m, r.link_index("panda_link0")), b);
+    ck_assert_int_eq(cd_model_link_segment(r.m, r.link_index("panda_link7")), b);
+    ck_assert_int_eq(cd_model_link_segment(r.m, r.link_index("ui_handle")), u);
+    ck_assert_int_eq(cd_model_link_segment(r.m, r.link_index("panda_hand")), e);
+    /* The structure spans joints; the handle and the tool side do not. */
+    ck_assert_int_eq(r.lm.seg_uniform_link[b], -1);
+    ck_assert(r.lm.seg_uniform_link[u] >= 0 && r.lm.seg_uniform_link[e] >= 0);
+}
+END_TEST
+
+extern "C" Suite *suite_isolation(void)
+{
+    Suite *s = suite_create("isolation");
+    TCase *tc = tcase_create("isolation");
+    tcase_set_timeout(tc, 60);
+    tcase_add_loop_test(tc, test_random_trees, 0, 2);
+    tcase_add_test(tc, test_sensor_to_base);
+    tcase_add_test(tc, test_rig_tree);
+    tcase_add_loop_test(tc, test_three_contacts, 0, 2);
+    tcase_add_test(tc, test_step_no_alloc);
+    suite_add_tcase(s, tc);
+    return s;
+}
