@@ -27,3 +27,21 @@ BINS         += $(LIB)/libcontactd_sim.a $(BIN)/contactd-sim $(BIN)/contactd-rep
 INSTALL_BINS += $(BIN)/contactd-replay
 UNIT_RUNNERS += $(BIN)/test_sim
 HIL_TESTS    += $(BIN)/contactd-sim $(BIN)/contactd-replay
+
+# ---- make paper -------------------------------------------------------------
+SIM_CORE_LDLIBS := $(LIB)/libcontactd_core.a $(call pkglibs,urdfdom ccd yaml-0.1)
+# GCC 12 reports a false maybe-uninitialized inside Eigen's eigen-solver.
+$(OBJ)/tests/paper/%.cpp.o: CXXFLAGS += $(call pkgcflags,$(SIM_PKGS)) -Wno-maybe-uninitialized
+$(BIN)/paper_fig4: $(OBJ)/tests/paper/fig4.cpp.o $(LIB)/libcontactd_sim.a $(LIB)/libcontactd_core.a $(LIB)/libcontactd_drivers.a
+	@mkdir -p $(@D)
+	$(CXX) $(LDFLAGS) -o $@ $< $(SIM_LDLIBS) $(SIM_CORE_LDLIBS) $(LDLIBS)
+BINS += $(BIN)/paper_fig4
+
+PAPER := $(BUILD)/paper
+.PHONY: paper
+paper: $(BIN)/paper_fig4 $(BIN)/contactd-sim $(BIN)/contactd
+	@mkdir -p $(PAPER)
+	@mkdir -p $(PAPER)/rate16k
+	$(BIN)/paper_fig4 tests/scenarios/decoupling.yaml config/rig.yaml $(PAPER)
+	$(BIN)/paper_fig4 tests/scenarios/decoupling.yaml config/rig.yaml $(PAPER)/rate16k 16000 > /dev/null
+	python3 tests/paper/plot_fig4.py $(PAPER)
