@@ -7,6 +7,7 @@
 #include <linux/can.h>
 #include <linux/can/error.h>
 #include <linux/can/raw.h>
+#include <linux/sock_diag.h>
 #include <net/if.h>
 #include <poll.h>
 #include <string.h>
@@ -218,6 +219,33 @@ void cd_bus_close(cd_bus *b)
 	b->stats.state = CD_BUS_CLOSED;
 }
 
+/* The socket's drop counter, seen either in a frame's SO_RXQ_OVFL message
+ * (its value when that frame was queued) or through SO_MEMINFO (its value
+ * now).  A frame queued before the last SO_MEMINFO read carries an older
+ * value, so only forward steps count. */
+static void add_drops(cd_bus *b, uint32_t now)
+{
+	int32_t d = (int32_t)(now - b->ovfl_last);
+	if (d > 0) {
+		b->stats.rx_drops += (uint32_t)d;
+		b->ovfl_last = now;
+	}
+}
+
+int cd_bus_sync_drops(cd_bus *b)
+{
+	uint32_t mi[SK_MEMINFO_VARS];
+	socklen_t l = sizeof mi;
+	if (b->sock < 0)
+		return -ENOTCONN;
+	if (getsockopt(b->sock, SOL_SOCKET, SO_MEMINFO, mi, &l) < 0)
+		return -errno;
+	if (l < (socklen_t)((SK_MEMINFO_DROPS + 1) * sizeof mi[0]))
+		return -EOPNOTSUPP;
+	add_drops(b, mi[SK_MEMINFO_DROPS]);
+	return 0;
+}
+
 static void handle_error_frame(cd_bus *b, const struct can_frame *cf)
 {
 	canid_t e = cf->can_id & CAN_ERR_MASK;
@@ -295,8 +323,7 @@ int cd_bus_drain(cd_bus *b, cd_frame *out, int max)
 				} else if (c->cmsg_type == SO_RXQ_OVFL) {
 					uint32_t ov;
 					memcpy(&ov, CMSG_DATA(c), sizeof ov);
-					b->stats.rx_drops += (uint32_t)(ov - b->ovfl_last);
-					b->ovfl_last = ov;
+					add_drops(b, ov);
 				}
 			}
 			const struct canfd_frame *cf = (const struct canfd_frame *)b->raw[k];
@@ -424,6 +451,7 @@ int cd_bus_service(cd_bus *b, int64_t now_mono_ns)
 		if (now_mono_ns < b->next_check_ns)
 			return 0;
 		b->next_check_ns = now_mono_ns + b->cfg.backoff_min_ns;
+		cd_bus_sync_drops(b);
 		int up = link_up(b->sock, b->cfg.ifname);
 		if (up == 1)
 			return 0;

@@ -13,7 +13,11 @@
  *                          setsockopt, a few microseconds, no allocation).  The
  *                          daemon may call it every tick, or from a supervisor
  *                          thread provided that thread owns the cd_bus (no
- *                          concurrent drain/send on the same cd_bus).
+ *                          concurrent drain/send on the same cd_bus).  While
+ *                          the bus is open it checks the link flags and syncs
+ *                          the drop count (two system calls) once per
+ *                          backoff_min_ns.
+ *   cd_bus_sync_drops      RT-safe: one getsockopt
  *   cd_bus_send_blocking   NOT RT: waits (poll) for room in the socket buffer;
  *                          for the replayer and tests
  * A cd_bus is used by one thread at a time; nothing inside is locked.
@@ -69,7 +73,8 @@ typedef struct cd_bus_config {
 typedef struct cd_bus_stats {
 	uint64_t rx_frames;       /* data/remote frames delivered by cd_bus_drain */
 	uint64_t rx_bytes;        /* their payload bytes */
-	uint64_t rx_drops;        /* frames the kernel dropped for a full socket queue (SO_RXQ_OVFL) */
+	uint64_t rx_drops;        /* frames the kernel dropped for a full socket queue
+	                             (SO_RXQ_OVFL, brought up to date by cd_bus_sync_drops) */
 	uint64_t rx_bad;          /* datagrams with an unexpected size (never delivered) */
 	uint64_t tx_frames;       /* frames accepted by the kernel */
 	uint64_t tx_bytes;
@@ -161,6 +166,13 @@ int cd_bus_send_blocking(cd_bus *b, const cd_frame *f, int64_t timeout_ns);
  * that went down while the socket is open but quiet (checked at most every
  * backoff_min_ns through SIOCGIFFLAGS) so a silent bus is reported too. */
 int cd_bus_service(cd_bus *b, int64_t now_mono_ns);
+
+/* Brings rx_drops up to date from the socket's own drop counter
+ * (SO_MEMINFO).  Frames dropped after the last frame that reached the queue
+ * are otherwise only reported with the next frame that arrives; a quiet bus
+ * after an overload would hide them.  cd_bus_service calls it at its check
+ * interval.  One getsockopt; RT-safe.  Returns 0, -ENOTCONN, or -errno. */
+int cd_bus_sync_drops(cd_bus *b);
 
 /* Current state (same as b->stats.state). */
 static inline cd_bus_state cd_bus_get_state(const cd_bus *b) { return b->stats.state; }

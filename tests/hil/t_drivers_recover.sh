@@ -1,0 +1,44 @@
+#!/usr/bin/env bash
+# A bus taken down and up recovers without the process exiting: the drain
+# reports it, transmit failures while down are counted, the bus is reopened
+# with back-off when the interface returns, and frames flow again.  The same
+# for an interface that is deleted and created again (new ifindex).
+set -euo pipefail
+w=$(mktemp -d)
+trap 'kill $(jobs -p) 2>/dev/null || true; rm -rf "$w"' EXIT
+bin=build/bin/hil/drivers_hil
+
+$bin recover vcan1 --ms 60000 > "$w/out" 2> "$w/err" &
+pid=$!
+for _ in $(seq 100); do grep -q ready "$w/err" 2>/dev/null && break; sleep 0.05; done
+sleep 0.2
+cansend vcan1 123#01
+sleep 0.3
+ip link set vcan1 down
+sleep 0.5
+ip link set vcan1 up
+sleep 0.5
+cansend vcan1 123#02
+sleep 0.3
+ip link del vcan1
+sleep 0.4
+ip link add dev vcan1 type vcan && ip link set vcan1 mtu 72 && ip link set vcan1 up
+sleep 0.5
+cansend vcan1 123#03
+sleep 0.3
+cansend vcan1 7EF#00
+wait $pid
+cat "$w/out"
+grep -q 'rx .* 123#01' "$w/out" || { echo "no frame before the outage"; exit 1; }
+grep -q 'rx .* 123#02' "$w/out" || { echo "no frame after down/up"; exit 1; }
+grep -q 'rx .* 123#03' "$w/out" || { echo "no frame after delete/create"; exit 1; }
+[ "$(grep -c '^state down' "$w/out")" -ge 2 ] || { echo "two outages not both reported"; exit 1; }
+[ "$(grep -c '^state error-active' "$w/out")" -ge 3 ] || { echo "bus not back to error-active twice"; exit 1; }
+stats=$(grep '^stats' "$w/out")
+down=$(sed 's/.* down=\([0-9]*\).*/\1/' <<<"$stats")
+reopens=$(sed 's/.* reopens=\([0-9]*\).*/\1/' <<<"$stats")
+unsent=$(sed 's/.* unsent=\([0-9]*\).*/\1/' <<<"$stats")
+[ "$down" -eq 2 ] && [ "$reopens" -eq 2 ] || { echo "expected 2 down events and 2 reopens"; exit 1; }
+[ "$unsent" -gt 0 ] || { echo "transmits while down were not counted as unsent"; exit 1; }
+grep -q 'state=error-active' <<<"$stats" || { echo "bus did not end error-active"; exit 1; }
+echo "ok: down/up and delete/create both recovered ($down outages, $reopens reopens, $unsent transmits counted unsent)"
