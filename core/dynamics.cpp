@@ -28,7 +28,16 @@ void kinematics(const cd_model &m, cd_ws &ws, const double *q, const double *qd)
         }
         switch (nd.kind) {
         case NodeKind::Revolute:
-            s.X.R = nd.X_tree.R * axis_rot(nd.axis, qk);
+            if (nd.axis_z) {
+                // X_tree.R · Rz(q): two columns mix, the third is kept.
+                double sn, cs;
+                sincos(qk, &sn, &cs);
+                s.X.R.col(0) = cs * nd.X_tree.R.col(0) + sn * nd.X_tree.R.col(1);
+                s.X.R.col(1) = cs * nd.X_tree.R.col(1) - sn * nd.X_tree.R.col(0);
+                s.X.R.col(2) = nd.X_tree.R.col(2);
+            } else {
+                s.X.R = nd.X_tree.R * axis_rot(nd.axis, qk);
+            }
             s.X.p = nd.X_tree.p;
             break;
         case NodeKind::Prismatic:

@@ -760,6 +760,7 @@ void build(Ctx &c, const Cfg &cfg, cd_model &m)
                 if (r == ACTUATED) {
                     nd.kind = j->type == urdf::Joint::PRISMATIC ? NodeKind::Prismatic : NodeKind::Revolute;
                     nd.axis = axis;
+                    nd.axis_z = (axis - Vec3::UnitZ()).norm() < 1e-15;
                     nd.joint = joint_index[j->name];
                     nd.coord = nd.joint;
                     m.joint_node[nd.joint] = (int)m.nodes.size();

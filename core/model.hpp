@@ -41,6 +41,7 @@ struct Node {
     int parent = -1;          // parent node, -1 for the root
     Pose X_tree;              // joint frame at zero coordinate, in the parent node frame
     Vec3 axis = Vec3::UnitZ();// unit axis in the node frame (revolute, prismatic, torque1)
+    bool axis_z = false;      // axis is +z: kinematics takes a cheaper path
     int coord = -1;           // first coordinate in n̄ (joint j: j; sensor: its block), -1 root
     int joint = -1;           // real joint index (0..n-1) or -1
     int sensor = -1;          // sensor index or -1

@@ -8,6 +8,8 @@ CORE_CFLAGS  := $(call pkgcflags,eigen3 urdfdom ccd yaml-0.1) -DEIGEN_RUNTIME_NO
 CORE_LDLIBS  := $(call pkglibs,urdfdom ccd yaml-0.1) -lstdc++ -lm
 
 $(OBJ)/core/%.cpp.o: CXXFLAGS += $(CORE_CFLAGS)
+# The step's hot path: -O3 lets GCC inline the fixed-size Eigen kernels.
+$(OBJ)/core/dynamics.cpp.o $(OBJ)/core/observer.cpp.o: CXXFLAGS += -O3
 $(LIB)/libcontactd_core.a: $(CORE_OBJS)
 ALL_OBJS += $(CORE_OBJS)
 
