@@ -36,11 +36,20 @@ pids+=($!)
 monitor_pid=$!
 sleep 0.3
 
-echo "demo: replaying $scen/can.log onto vcan0..vcan3"
-build/bin/contactd-replay "$scen/can.log" --rt 70 --json "$out/replay-timing.json" 2> "$out/replay.err"
+# The log's duration sets a time limit: a machine that cannot keep the pace
+# (the replayer starved by an overrunning loop) is stopped and reported, not waited for.
+span=$(awk 'NR==1{gsub(/[()]/,"",$1); a=$1} END{gsub(/[()]/,"",$1); printf "%d", ($1-a)*3+10}' "$scen/can.log")
+rm -f "$out/replay-timing.json"
+echo "demo: replaying $scen/can.log onto vcan0..vcan3 (time limit ${span} s)"
+timeout -s INT "$span" build/bin/contactd-replay "$scen/can.log" --rt 70 --json "$out/replay-timing.json" 2> "$out/replay.err"
 rc=$?
 sed 's/^/  /' "$out/replay.err"
-[ $rc -eq 0 ] || { echo "demo: contactd-replay failed (exit $rc)"; exit 1; }
+if [ $rc -eq 124 ]; then
+  echo "demo: contactd-replay could not keep the log's pace here and was stopped after ${span} s"
+  rm -f "$out/replay-timing.json"
+elif [ $rc -ne 0 ]; then
+  echo "demo: contactd-replay failed (exit $rc)"; exit 1
+fi
 sleep 0.6
 kill $monitor_pid 2>/dev/null; wait $monitor_pid 2>/dev/null
 echo "demo: the daemon's state at the end:"

@@ -238,6 +238,11 @@ def truth_series(truth, t0):
     return pts
 
 
+def legend(ax, **kw):
+    if ax.get_legend_handles_labels()[0]:
+        ax.legend(fontsize=8, loc="upper right", **kw)
+
+
 def plot_contacts_time(con, t0, segments, truth_pts, out):
     fig, axes = plt.subplots(4, 1, figsize=(11, 9), sharex=True)
     for si, seg in enumerate(segments):
@@ -264,11 +269,13 @@ def plot_contacts_time(con, t0, segments, truth_pts, out):
     for c, lab in enumerate("xyz"):
         axes[c].set_ylabel(f"point {lab} (mm)")
         axes[c].grid(alpha=0.3)
-    axes[0].legend(fontsize=8, loc="upper right")
+    legend(axes[0])
     axes[3].set_ylabel("|f| (N)")
     axes[3].set_xlabel("t (s)")
     axes[3].grid(alpha=0.3)
-    axes[3].legend(fontsize=8, loc="upper right")
+    legend(axes[3])
+    if not con:
+        axes[0].text(0.5, 0.5, "no contacts in this log", transform=axes[0].transAxes, ha="center")
     fig.suptitle("contacts over time (base frame)")
     fig.tight_layout()
     fig.savefig(out, dpi=90)
