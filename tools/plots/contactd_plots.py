@@ -169,7 +169,23 @@ def urdf_link_origins(urdf, q_by_name):
 
 # ---- figures ----
 
-def plot_residuals(res, t, out):
+def truth_wrenches(truth, res):
+    """(t, {sensor: ticks x 6}) of the true external wrench behind each sensor
+    (truth "sensors.<name>.ext_base"), on the residuals' time axis: truth tick
+    k is taken as contactd tick k (true of contactd --replay)."""
+    rows = [r for r in truth if "t" in r and "sensors" in r]
+    if not rows:
+        return None
+    shift = res[0].tick * res[0].dt
+    tt = np.array([float(r["t"]) for r in rows]) - shift
+    W = {}
+    for name in res[0].sensor_names:
+        if all(name in r["sensors"] and "ext_base" in r["sensors"][name] for r in rows):
+            W[name] = np.array([r["sensors"][name]["ext_base"] for r in rows])
+    return tt, W
+
+
+def plot_residuals(res, t, out, truth_w=None):
     ns = res[0].nsensors
     fig, axes = plt.subplots(1 + ns, 2, figsize=(12, 2.6 * (1 + ns)), sharex=True, squeeze=False)
     gs = axes[0, 0].get_gridspec()
@@ -187,14 +203,21 @@ def plot_residuals(res, t, out):
         for c, lab in enumerate("xyz"):
             axes[1 + s, 0].plot(t, W[:, s, c], lw=0.8, label="f" + lab)
             axes[1 + s, 1].plot(t, W[:, s, 3 + c], lw=0.8, label="m" + lab)
-        axes[1 + s, 0].set_ylabel(f"{res[0].sensor_names[s]}\nforce (N)")
+        name = res[0].sensor_names[s]
+        if truth_w and name in truth_w[1]:
+            tt, TW = truth_w[0], truth_w[1][name]
+            for c in range(3):
+                axes[1 + s, 0].plot(tt, TW[:, c], "k--", lw=0.6, label="truth" if c == 0 else None)
+                axes[1 + s, 1].plot(tt, TW[:, 3 + c], "k--", lw=0.6, label="truth" if c == 0 else None)
+        axes[1 + s, 0].set_ylabel(f"{name}\nforce (N)")
         axes[1 + s, 1].set_ylabel("moment (Nm)")
         for a in axes[1 + s]:
             a.grid(alpha=0.3)
             a.legend(fontsize=7, loc="upper right")
     axes[-1, 0].set_xlabel("t (s)")
     axes[-1, 1].set_xlabel("t (s)")
-    fig.suptitle("contactd residuals (F/T residuals in the base frame)")
+    fig.suptitle("contactd residuals (F/T residuals in the base frame%s)"
+                 % (", dashed: true external wrench" if truth_w else ""))
     fig.tight_layout()
     fig.savefig(out, dpi=90)
     plt.close(fig)
@@ -378,10 +401,12 @@ def main():
     t0 = res[0].utime
     t = (np.array([m.utime for m in res], dtype=np.int64) - t0) * 1e-6
     eps = episodes(con, t0)
-    truth_pts = truth_series(read_truth(a.truth), t0) if a.truth else []
+    truth = read_truth(a.truth) if a.truth else []
+    truth_pts = truth_series(truth, t0)
+    truth_w = truth_wrenches(truth, res) if truth else None
     segs = sorted({e["segment"] for e in eps})
     files = []
-    for name, fn in (("residuals.png", lambda p: plot_residuals(res, t, p)),
+    for name, fn in (("residuals.png", lambda p: plot_residuals(res, t, p, truth_w)),
                      ("wrenches.png", lambda p: plot_wrenches(res, t, p)),
                      ("contacts_time.png", lambda p: plot_contacts_time(con, t0, segs, truth_pts, p)),
                      ("contacts_robot.png", lambda p: plot_contacts_robot(res, con, t0, eps, urdf, truth_pts, p))):
