@@ -2,10 +2,11 @@
 synthetic scenario whose answers are known by construction:
 
   truth: contact A on base_ft/panda_link3 from tick 100 to 600, |f| ramping
-         0.2 N per tick from tick 100 (reaches the configured force_on 12 N at
-         tick 160; its first non-zero tick is 101), point P; contact B on ee_ft/panda_hand, never detected.
+         0.2 N per tick from zero at tick 100 (first non-zero at 101, reaches
+         the configured force_on 12 N at tick 160), point P; contact B on
+         ee_ft/panda_hand, never detected.
   log:   an episode on base_ft with onset 170 (delay 10 ticks from the
-         threshold, 70 from the start), points P + 2 mm along x on even ticks
+         threshold, 69 from the first non-zero force), points P + 2 mm along x on even ticks
          and P + 4 mm along y on odd ticks, link panda_link2 on 10 messages
          and panda_link3 on the rest; an episode on ui_ft no truth explains.
   The log's ticks run 5 behind the truth's, undone with --offset 5.
