@@ -93,8 +93,11 @@ int cd_candump_parse(const char *line, size_t len, cd_candump_rec *rec, char *er
 	while (i < len && is_space(line[i]))
 		i++;
 	size_t n0 = i;
-	while (i < len && !is_space(line[i]))
+	while (i < len && !is_space(line[i])) {
+		if (line[i] <= 32 || line[i] >= 127)
+			return fail(err, errsz, i, line, len, "a printable interface name character");
 		i++;
+	}
 	if (i == n0)
 		return fail(err, errsz, i, line, len, "an interface name");
 	if (i - n0 > CD_IFNAME_MAX - 1)
