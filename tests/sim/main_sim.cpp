@@ -4,6 +4,7 @@
 
 #include <cerrno>
 #include <cstdio>
+#include <cstdlib>
 #include <cstring>
 #include <memory>
 #include <string>
@@ -14,7 +15,7 @@
 
 static void usage() {
   fprintf(stderr,
-          "usage: contactd-sim SCENARIO.yaml [--out DIR] [--no-can] [--no-samples]\n"
+          "usage: contactd-sim SCENARIO.yaml [--out DIR] [--no-can] [--no-samples] [--duration S]\n"
           "  writes DIR/meta.json, DIR/truth.jsonl (ground truth per tick),\n"
           "  DIR/samples.jsonl (sensor values in SI) and DIR/can.log (candump, rig DBC).\n"
           "  DIR defaults to build/scenarios/<scenario name>. The CAN layout (DBC, buses,\n"
@@ -33,11 +34,17 @@ static int mkdirs(const std::string& d) {
 int main(int argc, char** argv) {
   std::string scen, out;
   bool can = true, samples = true;
+  double duration = 0;
   for (int i = 1; i < argc; i++) {
     std::string a = argv[i];
     if (a == "--out" && i + 1 < argc) out = argv[++i];
     else if (a == "--no-can") can = false;
     else if (a == "--no-samples") samples = false;
+    else if (a == "--duration" && i + 1 < argc) {
+      char* end;
+      duration = strtod(argv[++i], &end);
+      if (*end || !(duration > 0)) { fprintf(stderr, "contactd-sim: --duration: expected seconds > 0, got '%s'\n", argv[i]); return 2; }
+    }
     else if (a == "-h" || a == "--help") { usage(); return 0; }
     else if (a[0] == '-') { fprintf(stderr, "contactd-sim: unknown option '%s'\n", a.c_str()); usage(); return 2; }
     else if (scen.empty()) scen = a;
@@ -46,6 +53,7 @@ int main(int argc, char** argv) {
   if (scen.empty()) { usage(); return 2; }
   try {
     sim::Scenario sc = sim::Scenario::load(scen);
+    if (duration > 0) sc.duration = duration;  // a shorter (or longer) run of the same scenario
     if (out.empty()) out = "build/scenarios/" + sc.name;
     if (int e = mkdirs(out)) { fprintf(stderr, "contactd-sim: %s: %s\n", out.c_str(), strerror(-e)); return 1; }
     sim::Simulator s(sc);

@@ -3,13 +3,17 @@
  * gaps hold over long runs (can-utils' canplayer polls and cannot).
  *
  *   contactd-replay LOG [logif=iface ...] [--speed X] [--loops N]
- *                   [--send-timeout-us U] [--rt PRIO] [--json FILE] [--quiet]
+ *                   [--send-timeout-us U] [--rt PRIO] [--json FILE] [--quiet] [--dry-run]
  *
+ * --dry-run paces the log exactly the same way but opens no socket and sends
+ * nothing: it measures the pacing alone, on hosts without CAN.
  * Frames of a log interface with no mapping are skipped (and counted) when any
  * mapping is given; with none, each goes to the interface of the same name.
  * A full socket queue (ENOBUFS) is retried until the send timeout (default:
  * half the gap to the next frame, at least 20 us); a frame still refused is
- * counted as unsent and the replay goes on.
+ * counted as unsent and the replay goes on; so is every frame for an
+ * interface that is down (reopened with back-off when it returns).
+ * Exit status: 0 all sent, 3 some frames unsent, 1 error, 2 usage.
  */
 #include <errno.h>
 #include <inttypes.h>
@@ -19,6 +23,7 @@
 #include <stdlib.h>
 #include <string.h>
 #include <sys/mman.h>
+#include <sys/prctl.h>
 #include <time.h>
 
 #include "drivers/can_bus.h"
@@ -54,7 +59,8 @@ static int cmp_i64(const void *a, const void *b)
 static void usage(void)
 {
 	fprintf(stderr, "usage: contactd-replay LOG [logif=iface ...] [--speed X] [--loops N]\n"
-	                "       [--send-timeout-us U] [--rt PRIO] [--json FILE] [--quiet]\n");
+	                "       [--send-timeout-us U] [--rt PRIO] [--json FILE] [--quiet] [--dry-run]\n"
+	                "exit status: 0 all sent, 3 some frames unsent, 1 error, 2 usage\n");
 }
 
 /* Reads the log; returns the record count or -1 with a message printed. */
@@ -140,7 +146,7 @@ int main(int argc, char **argv)
 	double speed = 1.0;
 	long loops = 1, send_timeout_us = -1;
 	int rt = 0;
-	bool quiet = false;
+	bool quiet = false, dry = false;
 	struct out outs[MAX_MAP];
 	int n_outs = 0;
 
@@ -175,6 +181,8 @@ int main(int argc, char **argv)
 			json = argv[++i];
 		} else if (!strcmp(a, "--quiet")) {
 			quiet = true;
+		} else if (!strcmp(a, "--dry-run")) {
+			dry = true;
 		} else if (!strcmp(a, "-h") || !strcmp(a, "--help")) {
 			usage();
 			return 0;
@@ -229,7 +237,7 @@ int main(int argc, char **argv)
 			}
 	}
 	for (int o = 0; o < n_outs; o++) {
-		if (owner[o] != o || !outs[o].total)
+		if (owner[o] != o || !outs[o].total || dry)
 			continue;
 		cd_bus_config cfg;
 		memset(&cfg, 0, sizeof cfg);
@@ -247,6 +255,8 @@ int main(int argc, char **argv)
 		}
 	}
 
+	/* The default 50 us timer slack would be most of a 125 us gap. */
+	prctl(PR_SET_TIMERSLACK, 1UL, 0, 0, 0);
 	if (rt) {
 		struct sched_param sp = { .sched_priority = rt };
 		if (mlockall(MCL_CURRENT | MCL_FUTURE))
@@ -286,6 +296,8 @@ int main(int argc, char **argv)
 			}
 			struct out *o = &outs[recs[i].out];
 			cd_bus *b = &outs[owner[recs[i].out]].bus;
+			if (dry)
+				continue;
 			int64_t to;
 			if (send_timeout_us >= 0) {
 				to = send_timeout_us * 1000LL;
@@ -294,14 +306,16 @@ int main(int argc, char **argv)
 				to = next / 2 > 20000 ? next / 2 : 20000;
 			}
 			cd_frame f = recs[i].f;
+			/* A bus that went down is reopened by the drivers' back-off; until
+			 * then its frames count as unsent. */
+			if (cd_bus_get_state(b) == CD_BUS_DOWN)
+				cd_bus_service(b, mono_ns());
 			int rc = cd_bus_send(b, &f);
 			if (rc == -ENOBUFS || rc == -EAGAIN) {
 				/* cd_bus_send counted it unsent; a later success is ours to
 				 * note, the bus statistics keep the attempt. */
 				o->enobufs_retried++;
 				rc = to > 0 ? cd_bus_send_blocking(b, &f, to) : rc;
-			} else if (rc == -ENETDOWN) {
-				cd_bus_service(b, mono_ns());
 			}
 			if (rc == 0)
 				o->sent++;
@@ -326,8 +340,8 @@ int main(int argc, char **argv)
 	double wall = (double)(mono_ns() - start) / 1e9;
 
 	if (!quiet) {
-		printf("contactd-replay: %s: %" PRIu64 " frames in %ld wake-ups x %ld loop(s), speed %.3g, %.3f s\n",
-		       log, total, groups, loops, speed, wall);
+		printf("contactd-replay: %s: %" PRIu64 " frames, %ld wake-ups (%ld loop(s)), speed %.3g, %.3f s%s\n",
+		       log, total, nl, loops, speed, wall, dry ? " (dry run: nothing sent)" : "");
 		printf("  timing error (wake-up after deadline): mean %.1f us, p50 %.1f us, p99 %.1f us, max %.1f us\n",
 		       mean / 1e3, (double)p50 / 1e3, (double)p99 / 1e3, (double)mx / 1e3);
 		printf("  sent %" PRIu64 ", unsent %" PRIu64 ", ENOBUFS retried %" PRIu64 ", skipped (unmapped) %ld\n",
@@ -344,9 +358,9 @@ int main(int argc, char **argv)
 		} else {
 			fprintf(jf, "{\"frames\":%" PRIu64 ",\"sent\":%" PRIu64 ",\"unsent\":%" PRIu64
 				    ",\"enobufs_retried\":%" PRIu64 ",\"skipped\":%ld,\"wakeups\":%ld,\"loops\":%ld,"
-				    "\"speed\":%g,\"wall_s\":%.6f,\"late_mean_us\":%.3f,\"late_p50_us\":%.3f,"
+				    "\"speed\":%g,\"dry_run\":%s,\"wall_s\":%.6f,\"late_mean_us\":%.3f,\"late_p50_us\":%.3f,"
 				    "\"late_p99_us\":%.3f,\"late_max_us\":%.3f,\"buses\":[",
-				total, sent, unsent, retried, skipped, nl, loops, speed, wall, mean / 1e3,
+				total, sent, unsent, retried, skipped, nl, loops, speed, dry ? "true" : "false", wall, mean / 1e3,
 				(double)p50 / 1e3, (double)p99 / 1e3, (double)mx / 1e3);
 			bool first = true;
 			for (int o = 0; o < n_outs; o++) {
@@ -363,7 +377,7 @@ int main(int argc, char **argv)
 		}
 	}
 	for (int o = 0; o < n_outs; o++)
-		if (owner[o] == o && outs[o].total)
+		if (owner[o] == o && outs[o].total && !dry)
 			cd_bus_close(&outs[o].bus);
 	free(late);
 	free(recs);
