@@ -13,6 +13,7 @@
 #ifndef CONTACTD_TEST_NAIVE_MODEL_HPP
 #define CONTACTD_TEST_NAIVE_MODEL_HPP
 
+#include <algorithm>
 #include <map>
 #include <string>
 #include <vector>
@@ -160,10 +161,12 @@ struct SensorSpec {
 };
 
 // Builds the naive model: joints (actuated, in order), locked {name, value},
-// sensors in order. Coordinates: joints first, then 6 per sensor [fx fy fz mx my mz].
+// sensors in order. Coordinates: joints first, then per sensor 6 [fx fy fz mx
+// my mz], or 1 for a sensor named in `torque_axis` (a single virtual revolute
+// joint about that axis of the sensor frame).
 inline bool build(const std::string &urdf_path, const std::vector<std::string> &joints,
                   const std::map<std::string, double> &locked, const std::vector<std::string> &sensors, Model &out,
-                  std::string &why)
+                  std::string &why, const std::map<std::string, Vec3> &torque_axis = {})
 {
     auto um = urdf::parseURDFFile(urdf_path);
     if (!um) {
@@ -171,7 +174,12 @@ inline bool build(const std::string &urdf_path, const std::vector<std::string> &
         return false;
     }
     Model m;
-    m.nq = (int)(joints.size() + 6 * sensors.size());
+    std::vector<int> first(sensors.size());
+    m.nq = (int)joints.size();
+    for (size_t i = 0; i < sensors.size(); i++) {
+        first[i] = m.nq;
+        m.nq += torque_axis.count(sensors[i]) ? 1 : 6;
+    }
     auto pose = [](const urdf::Pose &p) {
         double x, y, z, w;
         p.rotation.getQuaternion(x, y, z, w);
@@ -202,8 +210,14 @@ inline bool build(const std::string &urdf_path, const std::vector<std::string> &
             int parent = m.body_of.at(J->parent_link_name);
             Mat4 origin = pose(J->parent_to_joint_origin_transform);
             auto sit = std::find(sensors.begin(), sensors.end(), J->name);
-            if (sit != sensors.end()) {
-                int c0 = (int)(joints.size() + 6 * (sit - sensors.begin()));
+            if (sit != sensors.end() && torque_axis.count(J->name)) {
+                b.parent = parent;
+                b.origin = origin;
+                b.type = 1;
+                b.axis = torque_axis.at(J->name);
+                b.coord = first[sit - sensors.begin()];
+            } else if (sit != sensors.end()) {
+                int c0 = first[sit - sensors.begin()];
                 // Six literal virtual joints; the first five bodies are massless.
                 for (int k = 0; k < 6; k++) {
                     Body v;

@@ -7,7 +7,11 @@
  */
 #include <cmath>
 #include <cstdio>
+#include <cstring>
+#include <fstream>
 #include <random>
+#include <sstream>
+#include <unistd.h>
 #include <vector>
 
 #include "core/contactd_core.h"
@@ -259,6 +263,91 @@ START_TEST(t_base_sensor_weight_at_rest)
 }
 END_TEST
 
+/* The other joint and sensor kinds on a variant of the rig: prismatic
+ * (fingers actuated), a locked revolute joint (joint 7 at 0.3 rad), a
+ * revolute axis that is not z and not unit length in the URDF, and a 1-axis
+ * torque sensor (ui_ft about [0, 1, 1]); all against the naive model. */
+START_TEST(t_variant_joint_kinds)
+{
+    std::string urdf, yaml;
+    {
+        std::ifstream u("config/rig.urdf"), y("config/rig.yaml");
+        std::stringstream a, b;
+        a << u.rdbuf();
+        b << y.rdbuf();
+        urdf = a.str();
+        yaml = b.str();
+    }
+    size_t j1 = urdf.find("<joint name=\"panda_joint1\"");
+    size_t ax = urdf.find("<axis xyz=\"0 0 1\"/>", j1);
+    ck_assert(j1 != std::string::npos && ax != std::string::npos);
+    urdf.replace(ax, strlen("<axis xyz=\"0 0 1\"/>"), "<axis xyz=\"0.6 -0.8 1.7320508075688772\"/>");
+    auto rep = [&](const std::string &from, const std::string &to) {
+        size_t a = yaml.find(from);
+        ck_assert_msg(a != std::string::npos, "%s", from.c_str());
+        yaml.replace(a, from.size(), to);
+    };
+    rep("panda_joint5, panda_joint6, panda_joint7]", "panda_joint5, panda_joint6, panda_finger_joint1, panda_finger_joint2]");
+    rep("locked: {panda_finger_joint1: 0.02, panda_finger_joint2: 0.02}", "locked: {panda_joint7: 0.3}");
+    rep("joint: ui_ft_joint\n      kind: ft6", "joint: ui_ft_joint\n      kind: torque1\n      axis: [0, 1, 1]");
+    char dir[] = "/tmp/cd_test_dyn.XXXXXX";
+    ck_assert_ptr_nonnull(mkdtemp(dir));
+    std::string yp = std::string(dir) + "/rig.yaml", up = std::string(dir) + "/rig.urdf";
+    std::ofstream(yp) << yaml;
+    std::ofstream(up) << urdf;
+    cd_model *m;
+    char err[1024];
+    ck_assert_msg(cd_model_load(yp.c_str(), &m, err, sizeof err) == 0, "%s", err);
+    cd_ws *ws = cd_ws_new(m);
+    int n = cd_model_joint_count(m), nbar = cd_model_coord_count(m);
+    ck_assert_int_eq(n, 8);
+    ck_assert_int_eq(nbar, 8 + 6 + 1 + 6);
+    std::vector<std::string> joints, sensors;
+    for (int j = 0; j < n; j++)
+        joints.push_back(cd_model_joint_name(m, j));
+    for (int s = 0; s < cd_model_sensor_count(m); s++)
+        sensors.push_back(cd_model_sensor_joint(m, s));
+    naive::Model ref;
+    std::string why;
+    ck_assert_msg(naive::build(up, joints, {{"panda_joint7", 0.3}}, sensors, ref, why,
+                               {{"ui_ft_joint", naive::Vec3(0, 1, 1).normalized()}}),
+                  "%s", why.c_str());
+    std::mt19937 rng(5);
+    double wM = 0, wp = 0, wn = 0;
+    for (int trial = 0; trial < 4; trial++) {
+        std::vector<double> q, qd;
+        random_state(rng, n, q, qd);
+        q[6] = 0.01 + 0.02 * trial;   // fingers within their range
+        q[7] = 0.035 - 0.01 * trial;
+        naive::VecX qb = naive::VecX::Zero(nbar), qdb = naive::VecX::Zero(nbar);
+        for (int j = 0; j < n; j++) {
+            qb[j] = q[j];
+            qdb[j] = qd[j];
+        }
+        naive::MatX Ma = ref.mass_matrix(qb);
+        naive::VecX pr = Ma * qdb, nr = ref.gravity_fd(qb) - ref.coriolis(qb, qdb).transpose() * qdb;
+        std::vector<double> M(n * n), pbar(nbar), nbv(nbar);
+        cd_mass_matrix(m, ws, q.data(), M.data());
+        cd_momentum(m, ws, q.data(), qd.data(), pbar.data());
+        cd_nbar(m, ws, q.data(), qd.data(), nbv.data());
+        for (int i = 0; i < n; i++)
+            for (int j = 0; j < n; j++)
+                wM = std::max(wM, std::fabs(M[i * n + j] - Ma(i, j)));
+        for (int i = 0; i < nbar; i++) {
+            wp = std::max(wp, std::fabs(pbar[i] - pr[i]));
+            wn = std::max(wn, std::fabs(nbv[i] - nr[i]));
+        }
+    }
+    printf("variant (prismatic, locked revolute, skew axis, torque1): |dM| %.2e |dp| %.2e |dn| %.2e\n", wM, wp, wn);
+    ck_assert_msg(wM < 1e-12 && wp < 1e-12 && wn < 1e-6, "M %g p %g n %g", wM, wp, wn);
+    cd_ws_free(ws);
+    cd_model_free(m);
+    unlink(yp.c_str());
+    unlink(up.c_str());
+    rmdir(dir);
+}
+END_TEST
+
 extern "C" Suite *suite_dynamics(void)
 {
     Suite *s = suite_create("dynamics");
@@ -269,6 +358,7 @@ extern "C" Suite *suite_dynamics(void)
     tcase_add_test(tc, t_mdot_minus_2c_skew);
     tcase_add_test(tc, t_sensor_coordinates_vs_augmented_model);
     tcase_add_test(tc, t_base_sensor_weight_at_rest);
+    tcase_add_test(tc, t_variant_joint_kinds);
     suite_add_tcase(s, tc);
     return s;
 }
