@@ -8,6 +8,7 @@
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
+#include <cstdint>
 #include <cstring>
 #include <fstream>
 #include <sstream>
@@ -317,6 +318,97 @@ START_TEST(t_model_variants_load)
 }
 END_TEST
 
+/* Collision meshes: STL (ASCII and binary) read as convex-hull vertices in
+ * the shape frame with the URDF scale applied; missing or unsupported files
+ * are errors naming the link. */
+START_TEST(t_meshes)
+{
+    std::string d = tmpdir();
+    // ASCII tetrahedron: 4 distinct vertices in 4 facets (12 vertex lines).
+    const double P[4][3] = {{0, 0, 0}, {1, 0, 0}, {0, 1, 0}, {0, 0, 1}};
+    const int F[4][3] = {{0, 2, 1}, {0, 1, 3}, {0, 3, 2}, {1, 2, 3}};
+    {
+        std::ofstream a(d + "/tet.stl");
+        a << "solid tet\n";
+        for (auto &f : F) {
+            a << " facet normal 0 0 0\n  outer loop\n";
+            for (int k = 0; k < 3; k++)
+                a << "   vertex " << P[f[k]][0] << " " << P[f[k]][1] << " " << P[f[k]][2] << "\n";
+            a << "  endloop\n endfacet\n";
+        }
+        a << "endsolid tet\n";
+    }
+    // Binary: the same tetrahedron.
+    {
+        std::ofstream b(d + "/tet_bin.stl", std::ios::binary);
+        char header[80] = {0};
+        b.write(header, 80);
+        uint32_t nt = 4;
+        b.write((const char *)&nt, 4);
+        for (auto &f : F) {
+            float rec[12] = {0};
+            for (int k = 0; k < 3; k++)
+                for (int i = 0; i < 3; i++)
+                    rec[3 + 3 * k + i] = (float)P[f[k]][i];
+            b.write((const char *)rec, 48);
+            uint16_t attr = 0;
+            b.write((const char *)&attr, 2);
+        }
+    }
+    Case c = rig();
+    c.urdf = edit(c.urdf, "        <!-- mount block -->",
+                  "        <collision>\n            <geometry>\n                <mesh filename=\"tet.stl\" scale=\"0.1 0.2 0.3\"/>\n"
+                  "            </geometry>\n        </collision>\n        <collision>\n            <geometry>\n"
+                  "                <mesh filename=\"file://" + d + "/tet_bin.stl\"/>\n            </geometry>\n        </collision>\n"
+                  "        <!-- mount block -->");
+    spit(d + "/rig.yaml", c.yaml);
+    spit(d + "/rig.urdf", c.urdf);
+    cd_model *m;
+    char err[1024];
+    int rc = cd_model_load((d + "/rig.yaml").c_str(), &m, err, sizeof err);
+    ck_assert_msg(rc == 0, "%s", err);
+    int ns, meshes = 0;
+    const cd_shape *sh = cd_model_shapes(m, &ns);
+    for (int i = 0; i < ns; i++) {
+        if (sh[i].kind != CD_SHAPE_MESH)
+            continue;
+        ck_assert_int_eq(sh[i].link, cd_model_link_index(m, "ui_handle"));
+        ck_assert_int_eq(sh[i].nvertices, 4);
+        double scale[3] = {meshes == 0 ? 0.1 : 1.0, meshes == 0 ? 0.2 : 1.0, meshes == 0 ? 0.3 : 1.0};
+        // Every corner of the tetrahedron, scaled, is among the vertices.
+        for (auto &p : P) {
+            bool found = false;
+            for (int v = 0; v < 4; v++) {
+                const double *x = sh[i].vertices + 3 * v;
+                found |= std::fabs(x[0] - p[0] * scale[0]) < 1e-7 && std::fabs(x[1] - p[1] * scale[1]) < 1e-7 &&
+                         std::fabs(x[2] - p[2] * scale[2]) < 1e-7;
+            }
+            ck_assert_msg(found, "mesh %d lacks corner (%g %g %g)", meshes, p[0], p[1], p[2]);
+        }
+        meshes++;
+    }
+    ck_assert_int_eq(meshes, 2);
+    cd_model_free(m);
+    unlink((d + "/tet.stl").c_str());
+    unlink((d + "/tet_bin.stl").c_str());
+    unlink((d + "/rig.yaml").c_str());
+    unlink((d + "/rig.urdf").c_str());
+    rmdir(d.c_str());
+
+    Case e = rig();
+    e.urdf = edit(e.urdf, "        <!-- mount block -->",
+                  "        <collision>\n            <geometry>\n                <mesh filename=\"nowhere.stl\"/>\n"
+                  "            </geometry>\n        </collision>\n        <!-- mount block -->");
+    expect(e, CD_ENOENT, "urdf", line_of(e.urdf, "<link name=\"ui_handle\""),
+           "link 'ui_handle': collision mesh");
+    e = rig();
+    e.urdf = edit(e.urdf, "        <!-- mount block -->",
+                  "        <collision>\n            <geometry>\n                <mesh filename=\"package://x/y.stl\"/>\n"
+                  "            </geometry>\n        </collision>\n        <!-- mount block -->");
+    expect(e, CD_ENOENT, "urdf", line_of(e.urdf, "<link name=\"ui_handle\""), "only plain or file:// paths");
+}
+END_TEST
+
 extern "C" Suite *suite_load(void)
 {
     Suite *s = suite_create("load");
@@ -333,6 +425,7 @@ extern "C" Suite *suite_load(void)
     tcase_add_test(tc, t_error_mass_and_inertia);
     tcase_add_test(tc, t_error_loop_and_links);
     tcase_add_test(tc, t_model_variants_load);
+    tcase_add_test(tc, t_meshes);
     suite_add_tcase(s, tc);
     return s;
 }
