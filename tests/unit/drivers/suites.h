@@ -8,6 +8,7 @@ Suite *suite_dbc(void);
 Suite *suite_busload(void);
 Suite *suite_devices(void);
 Suite *suite_rt(void);
+Suite *suite_bus(void);
 Suite *suite_external(void);
 
 /* Repository-relative path of the rig DBC (runners run from the repo root). */

@@ -1,5 +1,6 @@
 /* The RT path allocates nothing: malloc/calloc/realloc are counted while the
  * decode, device, candump and bus-load functions run on the rig's traffic. */
+#include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
 

@@ -11,6 +11,7 @@ int main(void)
 	srunner_add_suite(sr, suite_busload());
 	srunner_add_suite(sr, suite_devices());
 	srunner_add_suite(sr, suite_rt());
+	srunner_add_suite(sr, suite_bus());
 	srunner_add_suite(sr, suite_external());
 	srunner_run_all(sr, CK_NORMAL);
 	int failed = srunner_ntests_failed(sr);
