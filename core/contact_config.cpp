@@ -29,19 +29,34 @@ struct P {
 
 int line_of(const yaml_node_t *n) { return (int)n->start_mark.line + 1; }
 
+int vfail(P &p, int code, int line, const char *fmt, va_list ap)
+{
+    if (p.err && p.errlen) {
+        int k = snprintf(p.err, p.errlen, "%s:%d: ", p.file, line);
+        if (k >= 0 && (size_t)k < p.errlen)
+            vsnprintf(p.err + k, p.errlen - k, fmt, ap);
+    }
+    p.rc = code;
+    return code;
+}
+
 int failf(P &p, int code, const yaml_node_t *n, const char *fmt, ...) __attribute__((format(printf, 4, 5)));
 int failf(P &p, int code, const yaml_node_t *n, const char *fmt, ...)
 {
-    if (p.err && p.errlen) {
-        int k = snprintf(p.err, p.errlen, "%s:%d: ", p.file, n ? line_of(n) : 0);
-        if (k >= 0 && (size_t)k < p.errlen) {
-            va_list ap;
-            va_start(ap, fmt);
-            vsnprintf(p.err + k, p.errlen - k, fmt, ap);
-            va_end(ap);
-        }
-    }
-    p.rc = code;
+    va_list ap;
+    va_start(ap, fmt);
+    vfail(p, code, n ? line_of(n) : 0, fmt, ap);
+    va_end(ap);
+    return code;
+}
+
+int fail_line(P &p, int code, int line, const char *fmt, ...) __attribute__((format(printf, 4, 5)));
+int fail_line(P &p, int code, int line, const char *fmt, ...)
+{
+    va_list ap;
+    va_start(ap, fmt);
+    vfail(p, code, line, fmt, ap);
+    va_end(ap);
     return code;
 }
 
@@ -145,7 +160,7 @@ template <class F> int each_pair(P &p, yaml_node_t *map, const char *key, F f)
 struct SegBlock {
     cd_segment_contact_cfg v;
     unsigned have;
-    int line_force_off, line_moment_off;
+    int line_force_on, line_force_off, line_moment_on, line_moment_off;
 };
 
 enum {
@@ -160,6 +175,7 @@ int parse_seg_block(P &p, yaml_node_t *n, const char *prefix, SegBlock *b)
                  (const char *)k->data.scalar.value);
         if (is_scalar(k, "force_on")) {
             b->have |= H_FON;
+            b->line_force_on = line_of(v);
             return get_positive(p, v, key, "N", &b->v.force_on);
         } else if (is_scalar(k, "force_off")) {
             b->have |= H_FOFF;
@@ -167,6 +183,7 @@ int parse_seg_block(P &p, yaml_node_t *n, const char *prefix, SegBlock *b)
             return get_positive(p, v, key, "N", &b->v.force_off);
         } else if (is_scalar(k, "moment_on")) {
             b->have |= H_MON;
+            b->line_moment_on = line_of(v);
             return get_positive(p, v, key, "N*m", &b->v.moment_on);
         } else if (is_scalar(k, "moment_off")) {
             b->have |= H_MOFF;
@@ -204,15 +221,20 @@ void merge(cd_segment_contact_cfg *dst, const SegBlock &b)
     if (b.have & H_MTOL) dst->moment_tol = b.v.moment_tol;
 }
 
-/* Hysteresis needs off <= on; say which segment and where. */
-int check_seg(P &p, const cd_segment_contact_cfg &s, const char *prefix, const yaml_node_t *at)
+/* Hysteresis needs off <= on; say which segment and where: at the value of
+ * the block that gave the off level, else its on level, else the block. */
+int check_seg(P &p, const cd_segment_contact_cfg &s, const char *prefix, const SegBlock &b, const yaml_node_t *at)
 {
+    int base = at ? line_of(at) : 0;
     if (s.force_off > s.force_on)
-        return failf(p, CD_EPARSE, at, "key '%s.force_off': expected at most force_on (%g N), got %g N", prefix,
-                     s.force_on, s.force_off);
+        return fail_line(p, CD_EPARSE, b.line_force_off ? b.line_force_off : b.line_force_on ? b.line_force_on : base,
+                         "key '%s.force_off': expected at most force_on (%g N), got %g N", prefix, s.force_on,
+                         s.force_off);
     if (s.moment_off > s.moment_on)
-        return failf(p, CD_EPARSE, at, "key '%s.moment_off': expected at most moment_on (%g N*m), got %g N*m",
-                     prefix, s.moment_on, s.moment_off);
+        return fail_line(p, CD_EPARSE,
+                         b.line_moment_off ? b.line_moment_off : b.line_moment_on ? b.line_moment_on : base,
+                         "key '%s.moment_off': expected at most moment_on (%g N*m), got %g N*m", prefix, s.moment_on,
+                         s.moment_off);
     return 0;
 }
 
@@ -313,7 +335,7 @@ extern "C" int cd_contact_config_parse(const struct cd_model *m, const char *yam
 
     for (int s = 0; s < CD_CONTACT_MAX_SEGMENTS; s++)
         merge(&cfg.seg[s], defaults);
-    if (check_seg(p, cfg.seg[0], "contact.defaults", defaults_node))
+    if (check_seg(p, cfg.seg[0], "contact.defaults", defaults, defaults_node))
         return p.rc;
 
     if (segments_node &&
@@ -340,7 +362,7 @@ extern "C" int cd_contact_config_parse(const struct cd_model *m, const char *yam
             if (parse_seg_block(p, v, prefix, &b))
                 return p.rc;
             merge(&cfg.seg[idx], b);
-            return check_seg(p, cfg.seg[idx], prefix, v);
+            return check_seg(p, cfg.seg[idx], prefix, b, v);
         }))
         return p.rc;
 
