@@ -7,7 +7,7 @@
  *     |f| >= stop_at                 -> STOP     (brake)
  *
  * Reference-rig rules (segments are named after their sensor):
- *     base_ft  structure, links 0..4   comply_below   0 N  stop_at  60 N
+ *     base_ft  structure (link0..8)    comply_below   0 N  stop_at  60 N
  *     ui_ft    user-interface handle   comply_below 150 N  stop_at 150 N
  *     ee_ft    tool                    comply_below  20 N  stop_at  80 N
  *     any segment without a rule: STOP.
