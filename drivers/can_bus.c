@@ -304,7 +304,7 @@ int cd_bus_drain(cd_bus *b, cd_frame *out, int max)
 				break;
 			if (e == ENETDOWN || e == ENODEV || e == ENXIO) {
 				mark_down(b, e);
-				return -ENETDOWN;
+				return n ? n : -ENETDOWN; /* frames already taken stay valid */
 			}
 			b->stats.last_errno = e;
 			break;

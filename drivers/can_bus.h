@@ -139,10 +139,10 @@ void cd_bus_close(cd_bus *b);
  * cfg.bus_index; error frames are consumed here (state, counters) and not
  * returned.  Returns n >= 0 (0 when nothing is pending or the bus is not
  * open), or -ENETDOWN when the interface went down or vanished during this
- * call (state DOWN, socket closed, reopen scheduled; frames already written
- * to out before that are lost to the caller -- the return says so).  Any
- * other receive error is counted in last_errno and the call returns what it
- * has.  RT-safe. */
+ * call before any frame was taken (state DOWN, socket closed, reopen
+ * scheduled; if frames were taken first, their count is returned and the
+ * state says DOWN).  Any other receive error is counted in last_errno and the
+ * call returns what it has.  RT-safe. */
 int cd_bus_drain(cd_bus *b, cd_frame *out, int max);
 
 /* Sends one frame without blocking.  Returns 0 when the kernel took it;

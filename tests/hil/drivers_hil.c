@@ -34,12 +34,15 @@ static void print_stats(const cd_bus *b)
 {
 	const cd_bus_stats *s = &b->stats;
 	printf("stats iface=%s rx=%llu drops=%llu bad=%llu tx=%llu unsent=%llu enobufs=%llu err=%llu "
-	       "down=%llu reopens=%llu state=%s\n",
+	       "down=%llu reopens=%llu busoff=%llu passive=%llu warning=%llu restarted=%llu tec=%u rec=%u state=%s\n",
 	       b->cfg.ifname, (unsigned long long)s->rx_frames, (unsigned long long)s->rx_drops,
 	       (unsigned long long)s->rx_bad, (unsigned long long)s->tx_frames,
 	       (unsigned long long)s->tx_unsent, (unsigned long long)s->tx_enobufs,
 	       (unsigned long long)s->err_frames, (unsigned long long)s->down_events,
-	       (unsigned long long)s->reopens, cd_bus_state_name(s->state));
+	       (unsigned long long)s->reopens, (unsigned long long)s->err_bus_off,
+	       (unsigned long long)s->err_passive, (unsigned long long)s->err_warning,
+	       (unsigned long long)s->err_restarted, s->tx_err_counter, s->rx_err_counter,
+	       cd_bus_state_name(s->state));
 }
 
 static int cmd_rx(int argc, char **argv)

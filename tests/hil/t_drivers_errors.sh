@@ -1,0 +1,33 @@
+#!/usr/bin/env bash
+# Error frames from the kernel become bus state and counters: error frames
+# written by can-utils' cansend on vcan0 (CAN_ERR_FLAG ids, as a controller
+# driver would report them) move cd_bus through warning, passive, bus-off and
+# back to error-active on a restart; the error counters are taken over.
+set -euo pipefail
+w=$(mktemp -d)
+trap 'kill $(jobs -p) 2>/dev/null || true; rm -rf "$w"' EXIT
+build/bin/hil/drivers_hil recover vcan0 --ms 60000 > "$w/out" 2> "$w/err" &
+pid=$!
+for _ in $(seq 100); do grep -q ready "$w/err" 2>/dev/null && break; sleep 0.05; done
+sleep 0.2
+cansend vcan0 20000004#0004000000000000   # controller: rx warning
+sleep 0.2
+cansend vcan0 20000204#0020000000008805   # controller: tx passive, TEC 136, REC 5
+sleep 0.2
+cansend vcan0 20000040#0000000000000000   # bus-off
+sleep 0.2
+cansend vcan0 20000100#0000000000000000   # restarted
+sleep 0.2
+cansend vcan0 123#AB                      # data still flows
+sleep 0.2
+cansend vcan0 7EF#00
+wait $pid
+cat "$w/out"
+expect=("state error-warning" "state error-passive" "state bus-off" "state error-active")
+for e in "${expect[@]}"; do grep -q "^$e" "$w/out" || { echo "missing transition: $e"; exit 1; }; done
+order=$(grep '^state' "$w/out" | cut -d' ' -f2 | tr '\n' ' ')
+[ "$order" = "error-active error-warning error-passive bus-off error-active " ] || { echo "transitions out of order: $order"; exit 1; }
+grep -q 'rx .* 123#AB' "$w/out" || { echo "data frame not received"; exit 1; }
+grep -q 'err=4 .* busoff=1 passive=1 warning=1 restarted=1 tec=136 rec=5 state=error-active' "$w/out" ||
+  { echo "error counters wrong"; exit 1; }
+echo "ok: error frames drove cd_bus through warning, passive, bus-off and restart"
