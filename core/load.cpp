@@ -186,6 +186,11 @@ struct ScanJoint {
 struct UrdfScan {
     std::map<std::string, int> link_line, joint_line;
     std::vector<ScanJoint> joints;
+    // urdfdom 3.0 rejects <capsule> (and then drops every collision of the
+    // link), so capsules are handed to it as cylinders with the same radius
+    // and length and turned back into capsules here: link → collision indices.
+    std::map<std::string, std::set<int>> capsules;
+    std::string text;   // comments blanked, <capsule> spelled <cylinder>
 };
 
 int line_at(const std::string &s, size_t pos)
@@ -239,7 +244,24 @@ UrdfScan scan_urdf(std::string text)
             if (ch == '\n' || ch == '\r')
                 ch = ' ';
         if (is_link) {
-            s.link_line.emplace(attr(tag, "name"), line_at(text, a));
+            std::string name = attr(tag, "name");
+            s.link_line.emplace(name, line_at(text, a));
+            size_t end = tag.size() >= 2 && tag[tag.size() - 2] == '/' ? e : text.find("</link>", e);
+            if (end == std::string::npos)
+                end = text.size();
+            int k = 0;
+            for (size_t c = text.find("<collision", e); c != std::string::npos && c < end;
+                 c = text.find("<collision", c + 1)) {
+                size_t ce = text.find("</collision>", c);
+                if (ce == std::string::npos || ce > end)
+                    ce = end;
+                size_t cap = text.find("<capsule", c);
+                if (cap != std::string::npos && cap < ce) {
+                    s.capsules[name].insert(k);
+                    text.replace(cap, 8, "<cylinder");
+                }
+                k++;
+            }
         } else if (is_joint) {
             ScanJoint j;
             j.name = attr(tag, "name");
@@ -258,6 +280,7 @@ UrdfScan scan_urdf(std::string text)
             s.joints.push_back(j);
         }
     }
+    s.text = text;
     return s;
 }
 
@@ -583,7 +606,7 @@ void build(Ctx &c, const Cfg &cfg, cd_model &m)
     auto jline = [&](const std::string &name) { auto it = sc.joint_line.find(name); return it == sc.joint_line.end() ? 1 : it->second; };
     auto lline = [&](const std::string &name) { auto it = sc.link_line.find(name); return it == sc.link_line.end() ? 1 : it->second; };
 
-    urdf::ModelInterfaceSharedPtr um = urdf::parseURDF(text);
+    urdf::ModelInterfaceSharedPtr um = urdf::parseURDF(sc.text);
     if (!um)
         c.fail(CD_EMODEL, 1, "urdfdom could not parse the URDF (its message is on stderr)");
     if (um->links_.size() > CD_MAX_LINKS)
@@ -834,7 +857,10 @@ void build(Ctx &c, const Cfg &cfg, cd_model &m)
     std::string urdf_dir = dir_of(m.urdf_path);
     for (size_t li = 0; li < m.links.size(); li++) {
         auto ul = um->getLink(m.links[li].name);
+        auto caps = sc.capsules.find(m.links[li].name);
+        int ci = -1;
         for (const auto &col : ul->collision_array) {
+            ci++;
             if (!col || !col->geometry)
                 continue;
             cd_shape s;
@@ -853,7 +879,7 @@ void build(Ctx &c, const Cfg &cfg, cd_model &m)
                 s.radius = static_cast<const urdf::Sphere &>(g).radius;
                 break;
             case urdf::Geometry::CYLINDER:
-                s.kind = CD_SHAPE_CYLINDER;
+                s.kind = caps != sc.capsules.end() && caps->second.count(ci) ? CD_SHAPE_CAPSULE : CD_SHAPE_CYLINDER;
                 s.radius = static_cast<const urdf::Cylinder &>(g).radius;
                 s.length = static_cast<const urdf::Cylinder &>(g).length;
                 break;

@@ -409,6 +409,42 @@ START_TEST(t_meshes)
 }
 END_TEST
 
+/* <capsule>: urdfdom 3.0 does not know it (and would drop every collision of
+ * the link); the loader reads it itself, keeping the link's other shapes. */
+START_TEST(t_capsule)
+{
+    Case c = rig();
+    c.urdf = edit(c.urdf, "<box size=\"0.05 0.04 0.03\"/>", "<capsule radius=\"0.012\" length=\"0.05\"/>");
+    std::string d = tmpdir();
+    spit(d + "/rig.yaml", c.yaml);
+    spit(d + "/rig.urdf", c.urdf);
+    cd_model *m;
+    char err[1024];
+    int rc = cd_model_load((d + "/rig.yaml").c_str(), &m, err, sizeof err);
+    ck_assert_msg(rc == 0, "%s", err);
+    int ns, caps = 0, cyl = 0;
+    const cd_shape *sh = cd_model_shapes(m, &ns);
+    int h = cd_model_link_index(m, "ui_handle");
+    for (int i = 0; i < ns; i++) {
+        if (sh[i].link != h)
+            continue;
+        if (sh[i].kind == CD_SHAPE_CAPSULE) {
+            caps++;
+            ck_assert_double_eq(sh[i].radius, 0.012);
+            ck_assert_double_eq(sh[i].length, 0.05);
+            ck_assert_double_eq(sh[i].p[2], 0.015);
+        }
+        cyl += sh[i].kind == CD_SHAPE_CYLINDER;
+    }
+    ck_assert_int_eq(caps, 1);
+    ck_assert_int_eq(cyl, 1);
+    cd_model_free(m);
+    unlink((d + "/rig.yaml").c_str());
+    unlink((d + "/rig.urdf").c_str());
+    rmdir(d.c_str());
+}
+END_TEST
+
 extern "C" Suite *suite_load(void)
 {
     Suite *s = suite_create("load");
@@ -426,6 +462,7 @@ extern "C" Suite *suite_load(void)
     tcase_add_test(tc, t_error_loop_and_links);
     tcase_add_test(tc, t_model_variants_load);
     tcase_add_test(tc, t_meshes);
+    tcase_add_test(tc, t_capsule);
     suite_add_tcase(s, tc);
     return s;
 }
