@@ -45,3 +45,7 @@ paper: $(BIN)/paper_fig4 $(BIN)/contactd-sim $(BIN)/contactd
 	$(BIN)/paper_fig4 tests/scenarios/decoupling.yaml config/rig.yaml $(PAPER)
 	$(BIN)/paper_fig4 tests/scenarios/decoupling.yaml config/rig.yaml $(PAPER)/rate16k 16000 > /dev/null
 	python3 tests/paper/plot_fig4.py $(PAPER)
+
+# Replay pacing benchmark (a script: needs the simulator and the replayer).
+BENCHES += tests/sim/bench_replay.sh
+bench: $(BIN)/contactd-sim $(BIN)/contactd-replay

@@ -13,6 +13,7 @@
 #include <string>
 
 #include "tests/sim/sim.hpp"
+#include "tests/sim/can_out.hpp"
 #include "tests/sim/sim_io.hpp"
 
 // check.h defines a `fail` macro: include it after every C++ header.
@@ -362,6 +363,43 @@ START_TEST(scenarios_deterministic) {
 }
 END_TEST
 
+// ---- CAN log against an independent decoder --------------------------------
+
+START_TEST(can_log_cantools) {
+  // A contact scenario's first 0.1 s encoded through the rig's DBC, checked
+  // frame by frame by cantools (tests/sim/check_can.py) against the samples;
+  // then one corrupted gauge byte must make the same check fail.
+  Scenario sc = Scenario::load("tests/scenarios/multi_contact.yaml");
+  sc.duration = 0.1;
+  Simulator s(sc);
+  CanOut co(sc.rig, s.nominal());
+  std::string can, samples;
+  Tick t;
+  for (long k = 0; k < s.ticks(); k++) {
+    s.step(t);
+    co.tick(t, can);
+    samples += samples_line(s, t);
+  }
+  ck_assert_int_eq((int)co.frames_written, 4 * (int)s.ticks());
+  ck_assert_int_eq((int)co.saturated, 0);
+  std::string logp = write_tmp("can.log", can), smp = write_tmp("samples.jsonl", samples);
+  std::string cmd = "python3 tests/sim/check_can.py config/rig.yaml " + logp + " " + smp;
+  int rc = system(cmd.c_str());
+  ck_assert_msg(rc == 0, "cantools disagrees with the simulator's CAN log (status %d)", rc);
+  // Corrupt the last data byte of the TOOL_HUB frame of tick 10 (inside the
+  // handle sensor's last gauge).
+  size_t pos = 0;
+  for (int line = 0; line < 4 * 10 + 3; line++) pos = can.find('\n', pos) + 1;
+  size_t eol = can.find('\n', pos);
+  ck_assert_msg(can.find("vcan3", pos) < eol, "line %zu is not the TOOL_HUB frame", pos);
+  char& c = can[eol - 3];
+  c = c == 'F' ? '0' : 'F';
+  write_tmp("can.log", can);
+  rc = system((cmd + " > /dev/null 2>&1").c_str());
+  ck_assert_msg(rc != 0, "a corrupted frame went unnoticed");
+}
+END_TEST
+
 // ---- configuration errors --------------------------------------------------
 
 static std::string load_error(const std::string& text) {
@@ -404,6 +442,7 @@ int main() {
   tcase_add_test(tc, tau_ext_jacobian_transpose);
   tcase_add_test(tc, scenarios_deterministic);
   tcase_add_test(tc, scenario_errors);
+  tcase_add_test(tc, can_log_cantools);
   suite_add_tcase(s, tc);
   SRunner* sr = srunner_create(s);
   srunner_run_all(sr, CK_NORMAL);
