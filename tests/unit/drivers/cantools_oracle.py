@@ -182,8 +182,10 @@ def random_signal(rng, name, nbytes, used, allow_float=True):
 
 
 def dbc_text(msgs):
-    out = ['VERSION ""', "", "NS_ :", "\tCM_", "\tBA_DEF_", "\tBA_", "\tSIG_VALTYPE_", "", "BS_:", "",
-           "BU_: TX RX", ""]
+    # Statements contactd skips are mixed in, in the order DBC files use.
+    out = ['VERSION ""', "", "NS_ :", "\tCM_", "\tBA_DEF_", "\tBA_", "\tVAL_", "\tSIG_GROUP_",
+           "\tSIG_VALTYPE_", "", "BS_:", "", "BU_: TX RX", "",
+           'VAL_TABLE_ OnOff 1 "on" 0 "off" ;', ""]
     for m in msgs:
         ident = m["id"] | (0x80000000 if m["ext"] else 0)
         out.append(f"BO_ {ident} {m['name']}: {m['len']} TX")
@@ -198,15 +200,40 @@ def dbc_text(msgs):
             out.append(f" SG_ {s['name']}{mux} : {s['start']}|{s['length']}@{o}{sg} "
                        f"({s['factor']!r},{s['offset']!r}) [{s['min']!r}|{s['max']!r}] \"u\" RX")
         out.append("")
+    for m in msgs:
+        ident = m["id"] | (0x80000000 if m["ext"] else 0)
+        out.append(f"BO_TX_BU_ {ident} : TX,RX;")
     out.append('CM_ "random database; contains a ; inside a string";')
+    for m in msgs:
+        ident = m["id"] | (0x80000000 if m["ext"] else 0)
+        out.append(f'CM_ BO_ {ident} "comment over\ntwo lines; with \\"quotes\\"";')
+        for sg in m["signals"]:
+            out.append(f'CM_ SG_ {ident} {sg["name"]} "signal comment";')
+    out.append('BA_DEF_ BO_ "GenMsgCycleTime" INT 0 65535;')
+    out.append('BA_DEF_ SG_ "GenSigStartValue" INT 0 100000;')
+    out.append('BA_DEF_ "DBName" STRING ;')
     out.append('BA_DEF_ BO_ "VFrameFormat" ENUM "StandardCAN","ExtendedCAN","reserved","reserved",'
                '"reserved","reserved","reserved","reserved","reserved","reserved","reserved",'
                '"reserved","reserved","reserved","StandardCAN_FD","ExtendedCAN_FD";')
     out.append('BA_DEF_DEF_ "VFrameFormat" "StandardCAN";')
+    out.append('BA_DEF_DEF_ "GenMsgCycleTime" 100;')
+    out.append('BA_DEF_DEF_ "GenSigStartValue" 0;')
+    out.append('BA_DEF_DEF_ "DBName" "";')
+    out.append('BA_ "DBName" "random";')
     for m in msgs:
         ident = m["id"] | (0x80000000 if m["ext"] else 0)
         if m["fd"]:
             out.append(f'BA_ "VFrameFormat" BO_ {ident} {15 if m["ext"] else 14};')
+        out.append(f'BA_ "GenMsgCycleTime" BO_ {ident} 10;')
+        if m["signals"]:
+            out.append(f'BA_ "GenSigStartValue" SG_ {ident} {m["signals"][0]["name"]} 1;')
+    for m in msgs:
+        ident = m["id"] | (0x80000000 if m["ext"] else 0)
+        for sg in m["signals"]:
+            if sg["length"] == 1 and not sg["vt"]:
+                out.append(f'VAL_ {ident} {sg["name"]} 1 "on" 0 "off" ;')
+        if m["signals"]:
+            out.append(f'SIG_GROUP_ {ident} Grp{m["name"]} 1 : {m["signals"][0]["name"]};')
     for m in msgs:
         ident = m["id"] | (0x80000000 if m["ext"] else 0)
         for s in m["signals"]:
