@@ -1,0 +1,251 @@
+// bench_localize: cost of contact localization on the reference rig.
+//
+//  - per shape kind: one line query by the closed form and by libccd (MPR
+//    bisection at the configured tolerance; GJK for comparison), median and
+//    p99 in ns, and the worst disagreement between the two in the same run;
+//  - per contact: localize() on each segment with a contact on it;
+//  - per tick: the whole contact step (isolation, detection, localization of
+//    three simultaneous contacts, joint check), and the full cd_step with
+//    the observer when core integrates the contact step.
+//
+//   bench_localize OUTDIR    prints the figures, writes OUTDIR/bench_localize.json
+#include <algorithm>
+#include <cstdio>
+#include <cstring>
+#include <ctime>
+#include <random>
+#include <string>
+#include <vector>
+
+#include "tests/unit/core/loc_test_util.h"
+
+using namespace loctest;
+
+namespace {
+
+inline double now_ns()
+{
+    timespec ts;
+    clock_gettime(CLOCK_MONOTONIC, &ts);
+    return ts.tv_sec * 1e9 + ts.tv_nsec;
+}
+
+struct Stat {
+    std::string name;
+    double median, p99;
+};
+
+Stat summarize(const std::string &name, std::vector<double> t)
+{
+    std::sort(t.begin(), t.end());
+    return Stat{name, t[t.size() / 2], t[std::min(t.size() - 1, (size_t)(t.size() * 0.99))]};
+}
+
+volatile double sink;
+
+// Time f() in samples of `batch` calls; each sample is the mean per call.
+template <class F> std::vector<double> time_batches(int samples, int batch, F f)
+{
+    std::vector<double> t;
+    t.reserve(samples);
+    for (int i = 0; i < 50; i++)
+        f(i);
+    for (int s = 0; s < samples; s++) {
+        double t0 = now_ns();
+        for (int b = 0; b < batch; b++)
+            f(s * batch + b);
+        t.push_back((now_ns() - t0) / batch);
+    }
+    return t;
+}
+
+cd_shape raw(cd_shape_kind k)
+{
+    cd_shape s;
+    memset(&s, 0, sizeof s);
+    s.kind = k;
+    s.R[0] = s.R[4] = s.R[8] = 1.0;
+    s.radius = 0.06;
+    s.length = 0.14;
+    s.half[0] = 0.05;
+    s.half[1] = 0.03;
+    s.half[2] = 0.08;
+    return s;
+}
+
+// A pushing contact on a shape of `link`: point and force (base frame).
+bool sample(const Rig &r, int link, double force, std::mt19937 &g, Vec3 *p, Vec3 *f)
+{
+    int s = cd_model_link_segment(r.m, link);
+    std::vector<int> shapes = r.segment_shapes(s);
+    for (int attempt = 0; attempt < 5000; attempt++) {
+        int k = shapes[g() % shapes.size()];
+        if (r.lm.shapes[k].link != link)
+            continue;
+        Vec3 xs, ns;
+        surface_point(r.lm.shapes[k], g, &xs, &ns);
+        Pose S = r.shape_pose(k);
+        Vec3 pp = S.R * xs + S.p, n = S.R * ns;
+        if (r.inside(shapes, pp, 5e-4, nullptr, k))
+            continue;
+        double a;
+        int kk;
+        if (r.march_entry(shapes, pp, -n, -1.2, -1e-3, 1e-3, &a, &kk) || r.inside(shapes, pp + 1.2 * n, 0))
+            continue;
+        *p = pp;
+        *f = -force * n;
+        return true;
+    }
+    return false;
+}
+
+} // namespace
+
+int main(int argc, char **argv)
+{
+    if (argc != 2) {
+        fprintf(stderr, "usage: bench_localize OUTDIR\n");
+        return 2;
+    }
+    Rig r;
+    if (!r.load()) {
+        fprintf(stderr, "bench_localize: %s\n", r.err);
+        return 1;
+    }
+    const double tol = r.lm.cfg.ccd_tolerance;
+    std::vector<Stat> stats;
+    std::vector<std::pair<std::string, double>> extra;
+    std::mt19937 g(42);
+
+    // ---- per shape kind ------------------------------------------------------
+    const char *kind_names[] = {"sphere", "cylinder", "box", "capsule"};
+    for (int kind = 0; kind < 4; kind++) {
+        cd::geom::Shape sh;
+        char err[200];
+        cd::geom::prepare_shape(raw((cd_shape_kind)kind), &sh, err, sizeof err);
+        const int N = 2048;
+        std::vector<Vec3> o(N), d(N);
+        for (int i = 0; i < N; i++) {
+            d[i] = rand_unit(g);
+            o[i] = rand_unit(g) * 0.05 - 0.4 * d[i];
+        }
+        double worst = 0;
+        for (int i = 0; i < N; i++) {
+            cd::geom::Interval a, b;
+            bool h1 = cd::geom::intersect_closed_form(sh, o[i], d[i], &a);
+            bool h2 = cd::geom::intersect_ccd(sh, o[i], d[i], tol, cd::geom::CcdAlgo::Mpr, &b);
+            if (h1 && h2)
+                worst = std::max(worst, std::max(std::fabs(a.in - b.in), std::fabs(a.out - b.out)));
+        }
+        extra.push_back({std::string("max_disagreement_m_") + kind_names[kind], worst});
+        stats.push_back(summarize(std::string("closed_form_") + kind_names[kind] + "_ns",
+                                  time_batches(2000, 32, [&](int i) {
+                                      cd::geom::Interval iv;
+                                      sink = cd::geom::intersect_closed_form(sh, o[i % N], d[i % N], &iv) ? iv.in : 0;
+                                  })));
+        stats.push_back(summarize(std::string("ccd_mpr_") + kind_names[kind] + "_ns",
+                                  time_batches(400, 4, [&](int i) {
+                                      cd::geom::Interval iv;
+                                      sink = cd::geom::intersect_ccd(sh, o[i % N], d[i % N], tol,
+                                                                     cd::geom::CcdAlgo::Mpr, &iv) ? iv.in : 0;
+                                  })));
+        stats.push_back(summarize(std::string("ccd_gjk_") + kind_names[kind] + "_ns",
+                                  time_batches(400, 4, [&](int i) {
+                                      cd::geom::Interval iv;
+                                      sink = cd::geom::intersect_ccd(sh, o[i % N], d[i % N], tol,
+                                                                     cd::geom::CcdAlgo::Gjk, &iv) ? iv.in : 0;
+                                  })));
+    }
+
+    // ---- per contact, on the rig --------------------------------------------
+    r.pose(kQ[0]);
+    struct C {
+        const char *link;
+        double force;
+        Vec3 p, f;
+        int seg;
+    } cs[] = {{"panda_link3", 30, {}, {}, -1}, {"ui_handle", 15, {}, {}, -1}, {"panda_hand", 20, {}, {}, -1}};
+    for (C &c : cs) {
+        int link = r.link_index(c.link);
+        c.seg = cd_model_link_segment(r.m, link);
+        if (!sample(r, link, c.force, g, &c.p, &c.f)) {
+            fprintf(stderr, "bench_localize: no contact sample on %s\n", c.link);
+            return 1;
+        }
+    }
+    cd::loc::Model ccd_model = r.lm;
+    for (auto &s : ccd_model.shapes)
+        s.engine = cd::geom::Engine::Ccd;
+    for (C &c : cs) {
+        double w[6];
+        point_wrench(c.p, c.f, w);
+        for (int e = 0; e < 2; e++) {
+            const cd::loc::Model &lm = e ? ccd_model : r.lm;
+            cd_contact out;
+            std::string name = std::string("localize_") + cd_model_segment_name(r.m, c.seg) + "_" + c.link +
+                               (e ? "_ccd" : "_auto") + "_ns";
+            stats.push_back(summarize(name, time_batches(5000, 1, [&](int) {
+                                          cd::loc::localize(lm, c.seg, w, r.nodes(), &out);
+                                          sink = out.point[0];
+                                      })));
+        }
+    }
+
+    // ---- per tick: three contacts --------------------------------------------
+    double res[CD_MAX_SENSORS][6] = {}, tau[CD_MAX_JOINTS] = {};
+    for (C &c : cs) {
+        double w[6];
+        point_wrench(c.p, c.f, w);
+        for (int s = c.seg; s >= 0; s = cd_model_sensor_parent(r.m, s))
+            for (int i = 0; i < 6; i++)
+                res[s][i] += w[i];
+        double tj[CD_MAX_JOINTS];
+        cd::loc::joint_torques(r.lm, r.nodes(), r.link_index(c.link), w, tj);
+        for (int j = 0; j < cd_model_joint_count(r.m); j++)
+            tau[j] += tj[j];
+    }
+    for (int e = 0; e < 2; e++) {
+        const cd::loc::Model &lm = e ? ccd_model : r.lm;
+        cd::loc::State st;
+        cd::loc::reset(&st);
+        cd_contacts out;
+        for (int t = 0; t < 100; t++)
+            cd::loc::step(lm, &st, res, tau, r.nodes(), &out);
+        int located = 0;
+        for (int s = 0; s < out.nsegments; s++)
+            located += (out.contact[s].flags & CD_CONTACT_LOCALIZED) != 0;
+        if (located != 3) {
+            fprintf(stderr, "bench_localize: %d of 3 contacts localized\n", located);
+            return 1;
+        }
+        stats.push_back(summarize(e ? "contact_step_3_contacts_ccd_ns" : "contact_step_3_contacts_ns",
+                                  time_batches(20000, 1, [&](int) {
+                                      cd::loc::step(lm, &st, res, tau, r.nodes(), &out);
+                                      sink = out.contact[0].point[0];
+                                  })));
+    }
+
+    // ---- print and write -----------------------------------------------------
+    printf("bench_localize (reference rig, libccd tolerance %.1e m)\n", tol);
+    printf("  %-48s %10s %10s\n", "stage", "median", "p99");
+    for (const Stat &s : stats)
+        printf("  %-48s %10.0f %10.0f\n", s.name.c_str(), s.median, s.p99);
+    for (auto &e : extra)
+        printf("  %-48s %10.2e\n", e.first.c_str(), e.second);
+    std::string path = std::string(argv[1]) + "/bench_localize.json";
+    FILE *f = fopen(path.c_str(), "w");
+    if (!f) {
+        perror(path.c_str());
+        return 1;
+    }
+    fprintf(f, "{\n  \"ccd_tolerance_m\": %g,\n", tol);
+    for (auto &e : extra)
+        fprintf(f, "  \"%s\": %g,\n", e.first.c_str(), e.second);
+    for (size_t i = 0; i < stats.size(); i++)
+        fprintf(f, "  \"%s\": {\"median\": %.1f, \"p99\": %.1f}%s\n", stats[i].name.c_str(), stats[i].median,
+                stats[i].p99, i + 1 < stats.size() ? "," : "");
+    fprintf(f, "}\n");
+    fclose(f);
+    printf("  written %s\n", path.c_str());
+    return 0;
+}
