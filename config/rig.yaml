@@ -52,7 +52,33 @@ observer:
   gains:
     ee_ft: [60, 60, 60, 60, 60, 60]
 
-# contact: thresholds (issue 5)
+# Contact isolation, detection and localization (core/contact_config.h).
+# Detection per segment (segment = sensor name): |f| above force_on or the
+# moment about the segment's sensor origin above moment_on for on_ticks ticks
+# detects; both below their off levels for off_ticks ticks releases.
+# Localization needs |f| >= min_force and |m·f/|f|| <= moment_tol (else the
+# wrench is not one pure force and is reported without a point).
+contact:
+  defaults:
+    force_on: 8.0        # N
+    force_off: 5.0
+    moment_on: 2.0       # N·m about the sensor origin
+    moment_off: 1.2
+    on_ticks: 8          # 1 ms at 8 kHz
+    off_ticks: 80        # 10 ms
+    min_force: 3.0       # N
+    moment_tol: 0.5      # N·m
+  segments:
+    # The base sensor carries the whole arm: model errors in its residual
+    # are the largest.
+    base_ft: {force_on: 20.0, force_off: 12.0, moment_on: 6.0, moment_off: 4.0, moment_tol: 1.0}
+    # The user-interface handle is touched lightly, on purpose.
+    ui_ft: {force_on: 5.0, force_off: 3.0, moment_on: 1.0, moment_off: 0.6, moment_tol: 0.3}
+  joints:                # joint-residual significance, N·m (N for prismatic);
+    default: 2.0         # an actuated joint's name overrides it for that joint
+  graze_chord: 0.002     # m: a shorter chord through the geometry flags GRAZING
+  ccd_tolerance: 1.0e-5  # m: libccd bisection bracket
+  engine: auto           # closed form for primitives, libccd for meshes
 
 # ---------------------------------------------------------------------------
 # Daemon sections (read by contactd, daemon/config.c). Layout and rates:
