@@ -8,6 +8,15 @@ w=$(mktemp -d)
 trap 'kill $(jobs -p) 2>/dev/null || true; rm -rf "$w"' EXIT
 bin=build/bin/hil/drivers_hil
 
+# Opening: a missing interface and an FD request on a classic-only one are
+# refused with their reasons.
+if $bin rx nosuchcan0 --n 1 --ms 100 2> "$w/e1"; then echo "opened a missing interface"; exit 1; fi
+grep -q 'No such device' "$w/e1" || { cat "$w/e1"; echo "missing interface: wrong reason"; exit 1; }
+ip link add dev vcan9 type vcan && ip link set vcan9 mtu 16 && ip link set vcan9 up   # classic only
+if $bin rx vcan9 --fd --n 1 --ms 100 2> "$w/e2"; then echo "FD opened on a classic-only interface"; exit 1; fi
+grep -q 'not supported' "$w/e2" || { cat "$w/e2"; echo "classic-only interface: wrong reason"; exit 1; }
+ip link del vcan9
+
 $bin recover vcan1 --ms 60000 > "$w/out" 2> "$w/err" &
 pid=$!
 for _ in $(seq 100); do grep -q ready "$w/err" 2>/dev/null && break; sleep 0.05; done
