@@ -14,6 +14,9 @@
 #include <cmath>
 #include <cstdio>
 #include <cstring>
+#include <fstream>
+#include <sstream>
+#include <unistd.h>
 #include <vector>
 
 #include <Eigen/Dense>
@@ -222,6 +225,7 @@ struct RunResult {
     double max_ref_joint = 0, max_ref_sensor = 0;
     double max_sensor_res[3] = {0, 0, 0};        // max |r_sensor force/moment| per ws (decoupling)
     double max_joint_diff_classical = 0;
+    double pose_err = 0, base_map_err = 0;       // sensor poses, base-frame residuals
     std::vector<double> ft_ext, ft_base;         // every F/T residual force sample
 };
 
@@ -257,6 +261,30 @@ RunResult run(Sim &sim, double dt, int every, bool with_baseline)
                 res.max_ref_joint = std::max(res.max_ref_joint, std::fabs(rr[j]));
                 res.max_joint_diff_classical =
                     std::max(res.max_joint_diff_classical, std::fabs(oe.r_joint[j] - oc.r_joint[j]));
+            }
+            // Sensor poses against the naive model's, and the base-frame
+            // residual as the adjoint map of the sensor-frame one.
+            VecX qb = VecX::Zero(sim.nbar);
+            for (int j = 0; j < n; j++)
+                qb[j] = in.q[j];
+            auto W = sim.ref.poses(qb);
+            for (int s = 0; s < sim.ns; s++) {
+                const naive::Mat4 &X = W[sim.ref.body_of.at(cd_model_link_name(sim.m, cd_model_sensor_link(sim.m, s)))];
+                Eigen::Matrix3d R;
+                for (int i = 0; i < 3; i++) {
+                    for (int k = 0; k < 3; k++) {
+                        R(i, k) = oe.sensor_R[s][3 * i + k];
+                        res.pose_err = std::max(res.pose_err, std::fabs(R(i, k) - X(i, k)));
+                    }
+                    res.pose_err = std::max(res.pose_err, std::fabs(oe.sensor_p[s][i] - X(i, 3)));
+                }
+                Vec3 f = R * Vec3(oe.r_sensor[s][0], oe.r_sensor[s][1], oe.r_sensor[s][2]);
+                Vec3 mo = R * Vec3(oe.r_sensor[s][3], oe.r_sensor[s][4], oe.r_sensor[s][5]) +
+                          X.topRightCorner<3, 1>().cross(f);
+                for (int i = 0; i < 3; i++) {
+                    res.base_map_err = std::max(res.base_map_err, std::fabs(oe.r_sensor_base[s][i] - f[i]));
+                    res.base_map_err = std::max(res.base_map_err, std::fabs(oe.r_sensor_base[s][3 + i] - mo[i]));
+                }
             }
             for (int s = 0; s < sim.ns; s++) {
                 int c = cd_model_sensor_coord(sim.m, s);
@@ -309,6 +337,8 @@ START_TEST(t_closed_loop_follows_first_order_filter)
                   b.err_joint / a.err_joint);
     ck_assert_msg(b.err_sensor / a.err_sensor > 3.0 && b.err_sensor / a.err_sensor < 5.0, "sensor error ratio %g",
                   b.err_sensor / a.err_sensor);
+    ck_assert_msg(a.pose_err < 1e-12, "sensor pose differs by %g", a.pose_err);
+    ck_assert_msg(a.base_map_err < 1e-12, "base-frame residual differs by %g", a.base_map_err);
     // The extended and classical observers share the joint coordinates.
     ck_assert_msg(a.max_joint_diff_classical < 1e-12, "classical joints differ by %g", a.max_joint_diff_classical);
 }
@@ -393,6 +423,87 @@ START_TEST(t_step_allocates_nothing)
 }
 END_TEST
 
+/* Sensor conventions in the step: a 1-axis torque sensor reporting
+ * sensor_on_tool (+τ_s in wrench[s][0]) next to 6-axis ones reporting
+ * tool_on_sensor in rotated device frames. At rest with readings equal to
+ * the static wrenches every residual stays 0; an offset δ on the torque
+ * reading shows up as τ_ext = −δ about the axis, after the filter settles. */
+START_TEST(t_step_sensor_conventions)
+{
+    std::string yaml;
+    {
+        std::ifstream y("config/rig.yaml");
+        std::stringstream b;
+        b << y.rdbuf();
+        yaml = b.str();
+    }
+    const std::string from = "joint: ui_ft_joint\n      kind: ft6\n      reports: tool_on_sensor";
+    size_t a = yaml.find(from);
+    ck_assert(a != std::string::npos);
+    yaml.replace(a, from.size(), "joint: ui_ft_joint\n      kind: torque1\n      axis: [1, 0, 0]\n      reports: sensor_on_tool");
+    a = yaml.find("urdf: rig.urdf");
+    yaml.replace(a, 14, "urdf: " + std::string(getcwd(nullptr, 0)) + "/config/rig.urdf");
+    char dir[] = "/tmp/cd_test_obs.XXXXXX";
+    ck_assert_ptr_nonnull(mkdtemp(dir));
+    std::string yp = std::string(dir) + "/rig.yaml";
+    std::ofstream(yp) << yaml;
+    cd_model *m;
+    char err[1024];
+    ck_assert_msg(cd_model_load(yp.c_str(), &m, err, sizeof err) == 0, "%s", err);
+    unlink(yp.c_str());
+    rmdir(dir);
+    cd_ws *ws = cd_ws_new(m);
+    int nbar = cd_model_coord_count(m);
+    double q[7] = {0.2, -0.3, 0.1, -1.8, 0.5, 1.4, -0.4}, qd[7] = {};
+    std::vector<double> nb(nbar), g(7);
+    cd_nbar(m, ws, q, qd, nb.data());
+    cd_gravity(m, ws, q, g.data());
+    cd_input in;
+    memset(&in, 0, sizeof in);
+    in.dt = 1.0 / 8000;
+    for (int j = 0; j < 7; j++) {
+        in.q[j] = q[j];
+        in.tau[j] = g[j];
+    }
+    // base_ft: device = joint frame, reports −τ_s; ee_ft: device Rz(π/2).
+    int cb = cd_model_sensor_coord(m, 0), cu = cd_model_sensor_coord(m, 1), ce = cd_model_sensor_coord(m, 2);
+    for (int i = 0; i < 6; i++)
+        in.wrench[0][i] = -nb[cb + i];
+    for (int k = 0; k < 2; k++) {
+        const double *v = &nb[ce + 3 * k];
+        in.wrench[2][3 * k + 0] = -v[1];
+        in.wrench[2][3 * k + 1] = v[0];
+        in.wrench[2][3 * k + 2] = -v[2];
+    }
+    in.wrench[1][0] = nb[cu];   // sensor_on_tool: +τ_s
+    cd_output out;
+    double worst = 0;
+    for (int k = 0; k < 800; k++) {
+        ck_assert_int_eq(cd_step(m, ws, &in, &out), 0);
+        for (int s = 0; s < 3; s++)
+            for (int i = 0; i < 6; i++)
+                worst = std::max(worst, std::fabs(out.r_sensor[s][i]));
+        for (int j = 0; j < 7; j++)
+            worst = std::max(worst, std::fabs(out.r_joint[j]));
+    }
+    printf("static, consistent readings: max |residual| %.2e\n", worst);
+    ck_assert_msg(worst < 1e-9, "residual %g at rest", worst);
+    const double delta = 0.7;
+    in.wrench[1][0] += delta;
+    for (int k = 0; k < 8000; k++)
+        cd_step(m, ws, &in, &out);
+    // 1 s at K = 50/s: settled to within e^-50 of −δ, along the axis only.
+    ck_assert_double_eq_tol(out.r_sensor[1][3], -delta, 1e-9);
+    ck_assert_double_eq_tol(out.r_sensor[1][4], 0.0, 1e-12);
+    ck_assert_double_eq_tol(out.r_sensor[1][0], 0.0, 1e-12);
+    // The others do not see it.
+    ck_assert_double_eq_tol(out.r_sensor[0][3], 0.0, 1e-9);
+    ck_assert_double_eq_tol(out.r_sensor[2][5], 0.0, 1e-9);
+    cd_ws_free(ws);
+    cd_model_free(m);
+}
+END_TEST
+
 /* The step's contract on bad input. */
 START_TEST(t_step_bad_input)
 {
@@ -430,6 +541,7 @@ extern "C" Suite *suite_observer(void)
     tcase_add_test(tc, t_decoupling_joint_disturbance);
     tcase_add_test(tc, t_step_allocates_nothing);
     tcase_add_test(tc, t_step_bad_input);
+    tcase_add_test(tc, t_step_sensor_conventions);
     suite_add_tcase(s, tc);
     return s;
 }
