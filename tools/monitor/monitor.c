@@ -39,25 +39,72 @@ static double now_s(void)
 	return (double)ts.tv_sec + (double)ts.tv_nsec * 1e-9;
 }
 
-static void on_status(const lcm_recv_buf_t *rb, const char *ch, const contactd_status_t *m, void *u)
+/* The residuals arrive at up to 8 kHz, possibly on the robot PC that runs the
+ * real-time loop: the handlers only keep the newest raw message (one memcpy,
+ * no allocation once the buffer has grown); decoding happens at display rate. */
+typedef struct {
+	void *buf;
+	size_t len, cap;
+	int64_t count;
+	double t;
+	int64_t taken;    /* count at the last decode */
+} raw_slot;
+
+static void on_raw(const lcm_recv_buf_t *rb, const char *ch, void *u)
 {
-	(void)rb;
 	(void)ch;
-	cdt_view_put_status(u, m, now_s());
+	raw_slot *r = u;
+	if (rb->data_size > r->cap) {
+		void *nb = realloc(r->buf, rb->data_size);
+		if (!nb)
+			return;
+		r->buf = nb;
+		r->cap = rb->data_size;
+	}
+	memcpy(r->buf, rb->data, rb->data_size);
+	r->len = rb->data_size;
+	r->count++;
+	r->t = now_s();
 }
 
-static void on_residual(const lcm_recv_buf_t *rb, const char *ch, const contactd_residual_t *m, void *u)
+/* Decodes what arrived since the last call into the view. A message that does
+ * not decode (another type on the channel) is counted and reported. */
+static void take(cdt_view *v, raw_slot *st, raw_slot *re, raw_slot *co, long *bad)
 {
-	(void)rb;
-	(void)ch;
-	cdt_view_put_residual(u, m, now_s());
-}
-
-static void on_contacts(const lcm_recv_buf_t *rb, const char *ch, const contactd_contacts_t *m, void *u)
-{
-	(void)rb;
-	(void)ch;
-	cdt_view_put_contacts(u, m, now_s());
+	if (st->count != st->taken) {
+		contactd_status_t m;
+		if (contactd_status_t_decode(st->buf, 0, (int)st->len, &m) >= 0) {
+			cdt_view_put_status(v, &m, st->t);
+			contactd_status_t_decode_cleanup(&m);
+		} else {
+			(*bad)++;
+		}
+		st->taken = st->count;
+	}
+	if (re->count != re->taken) {
+		contactd_residual_t m;
+		if (contactd_residual_t_decode(re->buf, 0, (int)re->len, &m) >= 0) {
+			cdt_view_put_residual(v, &m, re->t);
+			contactd_residual_t_decode_cleanup(&m);
+		} else {
+			(*bad)++;
+		}
+		re->taken = re->count;
+	}
+	if (co->count != co->taken) {
+		contactd_contacts_t m;
+		if (contactd_contacts_t_decode(co->buf, 0, (int)co->len, &m) >= 0) {
+			cdt_view_put_contacts(v, &m, co->t);
+			contactd_contacts_t_decode_cleanup(&m);
+		} else {
+			(*bad)++;
+		}
+		co->taken = co->count;
+	}
+	/* counts are messages received, not messages decoded */
+	v->n_status = st->count;
+	v->n_residual = re->count;
+	v->n_contacts = co->count;
 }
 
 static void usage(FILE *out)
@@ -175,11 +222,13 @@ int main(int argc, char **argv)
 	snprintf(v.ch_status, sizeof v.ch_status, "%s", lc.status);
 	snprintf(v.ch_residual, sizeof v.ch_residual, "%s", lc.residual);
 	snprintf(v.ch_contacts, sizeof v.ch_contacts, "%s", lc.contacts);
-	contactd_status_t_subscribe(lcm, lc.status, on_status, &v);
-	contactd_residual_t_subscription_t *rs = contactd_residual_t_subscribe(lcm, lc.residual, on_residual, &v);
-	contactd_contacts_t_subscribe(lcm, lc.contacts, on_contacts, &v);
-	/* The residuals come at up to 8 kHz: let the socket queue absorb a slow terminal. */
-	contactd_residual_t_subscription_set_queue_capacity(rs, 1000);
+	raw_slot st = { 0 }, re = { 0 }, co = { 0 };
+	long bad = 0, bad_reported = 0;
+	lcm_subscribe(lcm, lc.status, on_raw, &st);
+	lcm_subscription_t *rs = lcm_subscribe(lcm, lc.residual, on_raw, &re);
+	lcm_subscribe(lcm, lc.contacts, on_raw, &co);
+	/* Only the newest residual matters: a short queue drops old ones under load. */
+	lcm_subscription_set_queue_capacity(rs, 64);
 	if (!once)
 		fprintf(stderr, "contactd-monitor: listening on %s (%s, %s, %s)\n",
 			v.url[0] ? v.url : "(LCM default URL)", lc.status, lc.residual, lc.contacts);
@@ -221,11 +270,14 @@ int main(int argc, char **argv)
 		if (once) {
 			/* Complete: status and residuals seen; contacts only flow while a
 			 * contact is active or at a change, so wait one interval more for them. */
-			if (!complete_at && v.n_status && v.n_residual)
+			if (!complete_at && st.count && re.count)
 				complete_at = now;
-			int done = complete_at && (v.n_contacts || now - complete_at >= interval);
+			int done = complete_at && (co.count || now - complete_at >= interval);
 			if (!done && now - t0 < timeout)
 				continue;
+			take(&v, &st, &re, &co, &bad);
+			if (bad)
+				fprintf(stderr, "contactd-monitor: %ld messages did not decode (another type on these channels?)\n", bad);
 			cdt_view_tick_rate(&v, now);
 			if (json)
 				cdt_view_json(stdout, &v, now);
@@ -245,6 +297,11 @@ int main(int argc, char **argv)
 		next += interval;
 		if (next < now)
 			next = now + interval;
+		take(&v, &st, &re, &co, &bad);
+		if (bad != bad_reported) {
+			fprintf(stderr, "contactd-monitor: %ld messages did not decode (another type on these channels?)\n", bad);
+			bad_reported = bad;
+		}
 		cdt_view_tick_rate(&v, now);
 		if (json) {
 			cdt_view_json(stdout, &v, now);
@@ -262,5 +319,8 @@ int main(int argc, char **argv)
 	}
 	cdt_view_free(&v);
 	lcm_destroy(lcm);
+	free(st.buf);
+	free(re.buf);
+	free(co.buf);
 	return rc;
 }
