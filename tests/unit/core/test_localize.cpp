@@ -9,6 +9,9 @@
  */
 #include <cmath>
 #include <cstdio>
+#include <fstream>
+#include <sstream>
+#include <unistd.h>
 #include <cstring>
 #include <random>
 #include <string>
@@ -357,6 +360,100 @@ START_TEST(test_moments_and_weak_forces)
 }
 END_TEST
 
+
+/* ---- a convex mesh on the rig: the libccd path end to end ----------------- */
+
+START_TEST(test_mesh_handle)
+{
+    /* The UI handle's grip replaced by an STL octahedron |x|/a + |y|/b +
+     * |z|/c <= 1 (shape frame), 7 cm above the mount block; points sampled
+     * on its faces with inward pushes come back within 0.5 mm on the
+     * handle, through libccd (meshes have no closed form). */
+    const double a = 0.03, b = 0.02, cz = 0.05, off = 0.07;
+    char dir[] = "/tmp/cd_test_loc_mesh.XXXXXX";
+    ck_assert_ptr_nonnull(mkdtemp(dir));
+    std::string d = dir;
+    {
+        std::ofstream st(d + "/octa.stl");
+        st << "solid octa\n";
+        for (int sx = -1; sx <= 1; sx += 2)
+            for (int sy = -1; sy <= 1; sy += 2)
+                for (int sz = -1; sz <= 1; sz += 2) {
+                    st << " facet normal 0 0 0\n  outer loop\n";
+                    st << "   vertex " << sx * a << " 0 0\n   vertex 0 " << sy * b << " 0\n   vertex 0 0 " << sz * cz
+                       << "\n";
+                    st << "  endloop\n endfacet\n";
+                }
+        st << "endsolid octa\n";
+    }
+    std::stringstream us, ys;
+    us << std::ifstream("config/rig.urdf").rdbuf();
+    ys << std::ifstream("config/rig.yaml").rdbuf();
+    std::string urdf = us.str(), yaml = ys.str();
+    size_t l0 = urdf.find("<link name=\"ui_handle\">");
+    size_t grip = urdf.find("<!-- grip", l0);
+    size_t cend = urdf.find("</collision>", grip);
+    ck_assert(l0 != std::string::npos && grip != std::string::npos && cend != std::string::npos);
+    cend += strlen("</collision>");
+    urdf.replace(grip, cend - grip,
+                 "<collision>\n            <origin rpy=\"0.3 0 0\" xyz=\"0 0 " + std::to_string(off) +
+                     "\"/>\n            <geometry>\n                <mesh filename=\"octa.stl\"/>\n"
+                     "            </geometry>\n        </collision>");
+    std::ofstream(d + "/rig.urdf") << urdf;
+    std::ofstream(d + "/rig.yaml") << yaml;
+    Rig r;
+    ck_assert_msg(r.load((d + "/rig.yaml").c_str()), "%s", r.err);
+    r.pose(kQ[1]);
+    int ui = r.segment_index("ui_ft"), handle = r.link_index("ui_handle");
+    std::vector<int> shapes = r.segment_shapes(ui);
+    int km = -1;
+    for (int k : shapes)
+        if (r.lm.shapes[k].kind == CD_SHAPE_MESH)
+            km = k;
+    ck_assert_msg(km >= 0, "no mesh shape on the handle");
+    ck_assert(r.lm.shapes[km].engine == cd::geom::Engine::Ccd);
+    std::mt19937 g(3);
+    std::uniform_real_distribution<double> u(0, 1);
+    int got = 0;
+    double worst = 0;
+    for (int attempt = 0; attempt < 2000 && got < 40; attempt++) {
+        /* A face (signs), a point inside it by barycentric weights. */
+        double sx = u(g) < 0.5 ? -1 : 1, sy = u(g) < 0.5 ? -1 : 1, sz = u(g) < 0.5 ? -1 : 1;
+        double w1 = u(g), w2 = u(g);
+        if (w1 + w2 > 1) {
+            w1 = 1 - w1;
+            w2 = 1 - w2;
+        }
+        Vec3 xs = w1 * Vec3(sx * a, 0, 0) + w2 * Vec3(0, sy * b, 0) + (1 - w1 - w2) * Vec3(0, 0, sz * cz);
+        Vec3 ns = Vec3(sx / a, sy / b, sz / cz).normalized();
+        Pose S = r.shape_pose(km);
+        Vec3 p = S.R * xs + S.p, n = S.R * ns;
+        if (r.inside(shapes, p, 5e-4, nullptr, km))
+            continue;
+        Vec3 t = rand_unit(g);
+        t = (t - t.dot(n) * n).normalized();
+        Vec3 dd = (-std::cos(0.5) * n + std::sin(0.5) * t).normalized();
+        double ar;
+        int kr;
+        if (r.march_entry(shapes, p, dd, -1.0, -1e-3, 5e-4, &ar, &kr) || r.inside(shapes, p - 1.0 * dd, 0))
+            continue;
+        cd_contact c = locate(r, ui, p, 12.0 * dd);
+        ck_assert_msg(c.flags & CD_CONTACT_LOCALIZED, "flags 0x%x", c.flags);
+        ck_assert_int_eq(c.link, handle);
+        double e = (Vec3(c.point[0], c.point[1], c.point[2]) - p).norm();
+        worst = std::max(worst, e);
+        ck_assert_msg(e < 5e-4, "mesh point off by %.3f mm", e * 1e3);
+        got++;
+    }
+    ck_assert_int_ge(got, 20);
+    fprintf(stderr, "mesh handle: %d points, max error %.4f mm (libccd)\n", got, worst * 1e3);
+    unlink((d + "/octa.stl").c_str());
+    unlink((d + "/rig.urdf").c_str());
+    unlink((d + "/rig.yaml").c_str());
+    rmdir(dir);
+}
+END_TEST
+
 extern "C" Suite *suite_localize(void)
 {
     Suite *s = suite_create("localize");
@@ -368,6 +465,7 @@ extern "C" Suite *suite_localize(void)
     tcase_add_test(tc, test_tangential_force);
     tcase_add_test(tc, test_line_misses);
     tcase_add_test(tc, test_moments_and_weak_forces);
+    tcase_add_test(tc, test_mesh_handle);
     suite_add_tcase(s, tc);
     return s;
 }
