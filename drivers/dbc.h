@@ -75,10 +75,13 @@ typedef struct cd_dbc {
  * writes "FILE:LINE: <what was expected>, got '<text>'" into err (errsz,
  * always NUL-terminated when errsz > 0); *db is left empty.  Semantic errors
  * reported: duplicate message id or name, duplicate signal name within a
- * message, signal bits outside the message length, length 0 or > 64, factor
- * 0 or non-finite, more than one multiplexer switch, muxed signal without a
- * switch, length > 64, FD-only length on a classic message, float signal of
- * the wrong length. */
+ * message, signal bits outside the message length, signal length 0 or > 64,
+ * message length > 64 or (for CAN FD) not a valid FD length, standard id
+ * above 0x7FF, factor 0 or non-finite numbers, minimum above maximum, more
+ * than one multiplexer switch, muxed signal without a switch, extended
+ * multiplexing (mNM), float/double signal of the wrong length, SIG_VALTYPE_
+ * or VFrameFormat for an unknown message/signal.  A message is CAN FD when
+ * its length is above 8 or its VFrameFormat value names a *_FD format. */
 int cd_dbc_load(cd_dbc *db, const char *path, char *err, size_t errsz);
 
 /* As cd_dbc_load, from memory: `text` (len bytes, need not be NUL-

@@ -122,11 +122,13 @@ typedef struct cd_devset_stats {
 typedef struct cd_devset cd_devset; /* opaque; allocated by cd_devset_init */
 
 /* Builds the device set.  Resolves every signal against db (which must
- * outlive the set), checks: names unique and non-empty, every referenced
- * message/signal exists, units known for the quantity, max ages > 0, a joint's
- * pos/vel/tau signals, counters are integer signals, calibration finite with
- * no all-zero row and non-singular (|det| > 1e-12 * max|c|^6), an F/T whose
- * gauges span several messages has one counter in each of them.  Returns 0 and
+ * outlive the set), checks: device names unique and non-empty; every
+ * referenced message/signal exists; a joint has pos and vel (tau optional),
+ * an F/T all six gauges, a torque sensor its tau; units known for the
+ * quantity; max ages > 0; counters are plain integer signals and one message
+ * has at most one counter; calibration, zero and bias finite, no all-zero
+ * row, non-singular (|det| > 1e-12 * max|c|^6); an F/T whose gauges span
+ * several messages has one counter in each of them.  Returns 0 and
  * *out, or a negative errno (-EINVAL, -ENOMEM) with a message naming the device
  * and field ("ee_ft: gauge[3]: signal 'G3' not in message 'TOOL_HUB'") in err.
  * Not RT. */
