@@ -169,8 +169,8 @@ void cdt_view_text(FILE *out, const cdt_view *v, double now)
 		fputs("contacts: none\n", out);
 	} else {
 		fprintf(out, "contacts: %d active at tick %lld\n", c->ncontacts, (long long)c->tick);
-		fprintf(out, "      %-10s %-16s %26s %8s %s\n", "segment", "link", "point (base, mm)",
-			"|f| N", "since tick / flags");
+		fprintf(out, "      %-10s %-16s %26s %8s %24s  %s\n", "segment", "link", "point (base, mm)",
+			"|f| N", "force (base, N)", "since tick / flags");
 		for (int i = 0; i < c->ncontacts; i++) {
 			const contactd_contact_t *k = &c->contacts[i];
 			char flags[128], pt[64];
@@ -179,8 +179,9 @@ void cdt_view_text(FILE *out, const cdt_view *v, double now)
 					 k->point_base[1] * 1e3, k->point_base[2] * 1e3);
 			else
 				snprintf(pt, sizeof pt, "%26s", "(not localized)");
-			fprintf(out, "      %-10s %-16s %26s %8.2f %lld %s\n", k->segment,
+			fprintf(out, "      %-10s %-16s %26s %8.2f %8.2f%8.2f%8.2f  %lld %s\n", k->segment,
 				k->link && k->link[0] ? k->link : "-", pt, norm3(k->force_base),
+				k->force_base[0], k->force_base[1], k->force_base[2],
 				(long long)k->onset_tick, cdt_flag_names(k->flags, flags, sizeof flags));
 		}
 	}

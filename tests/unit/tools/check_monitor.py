@@ -103,7 +103,7 @@ try:
                        capture_output=True, text=True, timeout=30)
     out = p.stdout
     check(p.returncode == 0, "--once (text) exits 0")
-    for needle in ["state DEGRADED", "T_STATUS" if "no status" in out else "sensor ui_ft stale",
+    for needle in ["0.00    3.00   -4.00", "state DEGRADED", "T_STATUS" if "no status" in out else "sensor ui_ft stale",
                    "joints_a", "bus-off", "base_ft", "ui_ft", "ee_ft", "STALE",
                    "contacts: 2 active", "panda_hand", "(not localized)", "not_pure_force",
                    "suppressed segments (stale sensor): ui_ft", "310.0", "5.00", "12.50"]:
