@@ -668,12 +668,10 @@ static int finish(parser *p, cd_dbc *db)
 			ns++;
 	/* Sort a copy of the message records, remembering where each went. */
 	pmsg *sorted = calloc(nm ? nm : 1, sizeof *sorted);
-	uint32_t *orig = calloc(nm ? nm : 1, sizeof *orig);
 	db->messages = calloc(nm ? nm : 1, sizeof *db->messages);
 	db->signals = calloc(ns ? ns : 1, sizeof *db->signals);
-	if (!sorted || !orig || !db->messages || !db->signals) {
+	if (!sorted || !db->messages || !db->signals) {
 		free(sorted);
-		free(orig);
 		return perr(p, p->line, "out of memory"), -ENOMEM;
 	}
 	size_t w = 0;
@@ -699,13 +697,11 @@ static int finish(parser *p, cd_dbc *db)
 			if (s->mux == CD_MUX_SWITCH) {
 				if (dm->mux_switch >= 0) {
 					free(sorted);
-					free(orig);
 					return perr(p, s->line, "message '%s': second multiplexer switch '%s'", dm->name,
 					            s->name);
 				}
 				if (s->val_type != CD_VAL_INT) {
 					free(sorted);
-					free(orig);
 					return perr(p, s->line, "signal '%s': a multiplexer switch must be an integer",
 					            s->name);
 				}
@@ -718,14 +714,12 @@ static int finish(parser *p, cd_dbc *db)
 			const cd_dbc_signal *s = &db->signals[dm->first_signal + j];
 			if (s->mux == CD_MUX_MUXED && dm->mux_switch < 0) {
 				free(sorted);
-				free(orig);
 				return perr(p, s->line, "signal '%s' is multiplexed (m%u) but message '%s' has no M switch",
 				            s->name, s->mux_value, dm->name);
 			}
 		}
 	}
 	free(sorted);
-	free(orig);
 	db->n_messages = (uint32_t)nm;
 	db->n_signals = sw;
 	return 0;

@@ -730,14 +730,15 @@ int cd_devset_dev_stats(const cd_devset *ds, char kind, unsigned i, cd_dev_stats
 {
 	if (kind == 'j' && i < ds->nj) {
 		*out = ds->j[i].st;
-		add_seq(ds, ds->j[i].seq_msg, out);
+		/* A message's counter covers every device in it, whoever named it. */
+		add_seq(ds, ds->j[i].seq_msg >= 0 ? ds->j[i].seq_msg : ds->j[i].r[0].msg, out);
 	} else if (kind == 'f' && i < ds->nf) {
 		*out = ds->f[i].st;
 		for (unsigned p = 0; p < ds->f[i].n_parts; p++)
 			add_seq(ds, ds->f[i].part[p].msg, out);
 	} else if (kind == 't' && i < ds->nt) {
 		*out = ds->t[i].st;
-		add_seq(ds, ds->t[i].seq_msg, out);
+		add_seq(ds, ds->t[i].seq_msg >= 0 ? ds->t[i].seq_msg : ds->t[i].r.msg, out);
 	} else {
 		return -EINVAL;
 	}

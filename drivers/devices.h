@@ -102,7 +102,8 @@ typedef struct cd_torque_sample {
 typedef struct cd_dev_stats {
 	uint64_t samples;         /* complete samples produced */
 	uint64_t stale_events;    /* transitions fresh -> stale (any signal) */
-	uint64_t seq_gaps;        /* counter values skipped (sum of gap sizes) */
+	uint64_t seq_gaps;        /* counter values skipped (sum of gap sizes) in the
+	                             messages it uses, whichever device named the counter */
 	uint64_t seq_repeats;     /* counter did not advance */
 	uint64_t mismatched;      /* F/T: incomplete sets dropped (parts with differing counters) */
 	uint64_t out_of_range;    /* values outside DBC [min,max], dropped */
