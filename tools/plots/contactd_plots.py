@@ -174,6 +174,7 @@ def truth_wrenches(truth, res):
     (truth "sensors.<name>.ext_base"), on the residuals' time axis: truth tick
     k is taken as contactd tick k (true of contactd --replay)."""
     rows = [r for r in truth if "t" in r and "sensors" in r]
+    rows = rows[:: max(1, len(rows) // 6000)]
     if not rows:
         return None
     shift = res[0].tick * res[0].dt
@@ -394,13 +395,19 @@ def main():
     if not os.path.exists(a.log):
         sys.exit(f"contactd_plots: {a.log}: no such file")
     res, con, sta = read_log(a.log, ch)
+    full_count = len(res)
     if not res:
         sys.exit(f"contactd_plots: {a.log}: no residual_t messages on channel {ch['residual']} "
                  f"({len(con)} contacts, {len(sta)} status messages)")
     os.makedirs(a.out, exist_ok=True)
     t0 = res[0].utime
-    t = (np.array([m.utime for m in res], dtype=np.int64) - t0) * 1e-6
     eps = episodes(con, t0)
+    first_tick, last_tick = res[0].tick, res[-1].tick
+    duration = (res[-1].utime - t0) * 1e-6
+    # Lines of more points than pixels only cost time: plot at most ~6000
+    # residuals (the summary still counts every message).
+    res = res[:: max(1, len(res) // 6000)]
+    t = (np.array([m.utime for m in res], dtype=np.int64) - t0) * 1e-6
     truth = read_truth(a.truth) if a.truth else []
     truth_pts = truth_series(truth, t0)
     truth_w = truth_wrenches(truth, res) if truth else None
@@ -416,8 +423,8 @@ def main():
     summary = {
         "log": a.log,
         "channels": ch,
-        "residual": {"count": len(res), "first_tick": res[0].tick, "last_tick": res[-1].tick,
-                     "duration_s": float(t[-1]), "joints": list(res[0].joint_names),
+        "residual": {"count": full_count, "first_tick": first_tick, "last_tick": last_tick,
+                     "duration_s": duration, "joints": list(res[0].joint_names),
                      "sensors": list(res[0].sensor_names)},
         "contacts": {"messages": len(con), "episodes": eps},
         "status": {"count": len(sta), "last_state": sta[-1].state_name if sta else None},
@@ -427,7 +434,7 @@ def main():
         json.dump(summary, fh, indent=1)
     files.append(os.path.join(a.out, "summary.json"))
     print("contactd_plots: %d residuals, %d contacts messages (%d episodes), %d status; wrote %s"
-          % (len(res), len(con), len(eps), len(sta), ", ".join(files)))
+          % (full_count, len(con), len(eps), len(sta), ", ".join(files)))
 
 
 if __name__ == "__main__":
