@@ -112,7 +112,11 @@ def main():
     state = {"seen": 0, "last": None}
 
     def on_contacts(ch, data):
-        msg = contacts_t.decode(data)
+        try:
+            msg = contacts_t.decode(data)
+        except ValueError as e:   # another type on the channel: say so, keep going
+            print(f"supervisor.py: {ch}: not a contacts_t message ({e})", file=sys.stderr, flush=True)
+            return
         act, idx, mag, d, why = decide(rules, msg)
         state["seen"] += 1
         if not a.every and act == state["last"]:

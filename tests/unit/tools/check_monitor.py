@@ -130,6 +130,24 @@ try:
     check(js.get("status", 0) is None and js.get("residual", 0) is None and js.get("contacts", 0) is None,
           "and its snapshot says nothing was received")
     check("no status" in p.stderr and "no residuals" in p.stderr, f"and stderr says what is missing: {p.stderr.strip()!r}")
+    # a message of another type on a channel: counted, reported, not shown
+    lc2 = lcm.LCM(url)
+
+    def garbage():
+        for _ in range(100):
+            lc2.publish("G_STATUS", b"\x01\x02not a status_t")
+            time.sleep(0.01)
+
+    g = threading.Thread(target=garbage)
+    g.start()
+    p = subprocess.run([monitor, "--config", cfg.name, "--once", "--json", "--timeout", "5",
+                        "--status-channel", "G_STATUS"], capture_output=True, text=True, timeout=30)
+    g.join()
+    js = json.loads(p.stdout.splitlines()[0]) if p.stdout.strip() else {}
+    check(p.returncode == 0 and js.get("status", 0) is None and js.get("received", {}).get("status", 0) >= 1
+          and isinstance(js.get("residual"), dict),
+          f"a foreign message on the status channel is received but not shown (rc {p.returncode})")
+    check("did not decode" in p.stderr, f"and reported on stderr ({p.stderr.strip()!r})")
     # a bad configuration refuses with file:line:key
     bad = tempfile.NamedTemporaryFile("w", suffix=".yaml", delete=False)
     bad.write("lcm:\n  channels:\n    status: [a, b]\n")

@@ -72,7 +72,10 @@ try:
         check(line.startswith("ready"), f"{name}: ready ({line.strip()!r})")
     lc = lcm.LCM(url)
     time.sleep(0.2)
-    for msg, *_ in SCRIPT:
+    for i, (msg, *_) in enumerate(SCRIPT):
+        if i == 3:   # a message of another type in the middle: ignored by both
+            lc.publish(CH, b"\x00\x01not contacts_t")
+            time.sleep(0.03)
         lc.publish(CH, msg.encode())
         time.sleep(0.03)
     outs = {}
