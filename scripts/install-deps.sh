@@ -41,6 +41,8 @@ pymissing=()
 for m in "${PY_MODULES[@]}"; do
   "$PY" -c "import $m" 2>/dev/null || pymissing+=("$m")
 done
+# PyYAML (import name yaml): the tools read the configuration's lcm: and contact: sections.
+"$PY" -c "import yaml" 2>/dev/null || pymissing+=("PyYAML")
 if [ ${#pymissing[@]} -gt 0 ]; then
   echo "install-deps: pip installing ${pymissing[*]} for $PY"
   "$PY" -m pip install -q --disable-pip-version-check "${pymissing[@]}" 2>/dev/null ||
