@@ -653,8 +653,9 @@ static int finish(parser *p, cd_dbc *db)
 			return perr(p, s->line, "signal '%s': bits %u..%u lie outside the %u-byte message '%s'",
 			            s->name, lin, lin + s->length - 1, m->m.len, m->m.name);
 		s->lin_first = (uint16_t)lin;
-		for (size_t i = j + 1; i < p->n_sigs; i++)
-			if (p->sigs[i].msg == ps->msg && strcmp(p->sigs[i].s.name, s->name) == 0)
+		/* SG_ lines follow their BO_, so a message's signals are contiguous. */
+		for (size_t i = j + 1; i < p->n_sigs && p->sigs[i].msg == ps->msg; i++)
+			if (strcmp(p->sigs[i].s.name, s->name) == 0)
 				return perr(p, p->sigs[i].s.line, "signal '%s' already defined in message '%s' (line %u)",
 				            s->name, m->m.name, s->line);
 	}
@@ -682,6 +683,16 @@ static int finish(parser *p, cd_dbc *db)
 			w++;
 		}
 	qsort(sorted, nm, sizeof *sorted, cmp_msg);
+	/* First signal of each original message (signals are contiguous per message). */
+	size_t *sig0 = calloc(p->n_msgs + 1, sizeof *sig0);
+	if (!sig0) {
+		free(sorted);
+		return perr(p, p->line, "out of memory"), -ENOMEM;
+	}
+	for (size_t k = 0; k < p->n_msgs; k++)
+		sig0[k] = p->n_sigs; /* no signals */
+	for (size_t j = p->n_sigs; j-- > 0;)
+		sig0[p->sigs[j].msg] = j;
 	uint32_t sw = 0;
 	for (size_t k = 0; k < nm; k++) {
 		uint32_t ok = sorted[k].m.first_signal;
@@ -690,18 +701,18 @@ static int finish(parser *p, cd_dbc *db)
 		dm->first_signal = sw;
 		dm->n_signals = 0;
 		dm->mux_switch = -1;
-		for (size_t j = 0; j < p->n_sigs; j++) {
-			if (p->sigs[j].msg != ok)
-				continue;
+		for (size_t j = sig0[ok]; j < p->n_sigs && p->sigs[j].msg == ok; j++) {
 			cd_dbc_signal *s = &p->sigs[j].s;
 			if (s->mux == CD_MUX_SWITCH) {
 				if (dm->mux_switch >= 0) {
 					free(sorted);
+					free(sig0);
 					return perr(p, s->line, "message '%s': second multiplexer switch '%s'", dm->name,
 					            s->name);
 				}
 				if (s->val_type != CD_VAL_INT) {
 					free(sorted);
+					free(sig0);
 					return perr(p, s->line, "signal '%s': a multiplexer switch must be an integer",
 					            s->name);
 				}
@@ -714,12 +725,14 @@ static int finish(parser *p, cd_dbc *db)
 			const cd_dbc_signal *s = &db->signals[dm->first_signal + j];
 			if (s->mux == CD_MUX_MUXED && dm->mux_switch < 0) {
 				free(sorted);
+				free(sig0);
 				return perr(p, s->line, "signal '%s' is multiplexed (m%u) but message '%s' has no M switch",
 				            s->name, s->mux_value, dm->name);
 			}
 		}
 	}
 	free(sorted);
+	free(sig0);
 	db->n_messages = (uint32_t)nm;
 	db->n_signals = sw;
 	return 0;
