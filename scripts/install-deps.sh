@@ -43,6 +43,9 @@ for m in "${PY_MODULES[@]}"; do
 done
 # PyYAML (import name yaml): the tools read the configuration's lcm: and contact: sections.
 "$PY" -c "import yaml" 2>/dev/null || pymissing+=("PyYAML")
+# Pinocchio (PyPI "pin", import name pinocchio): the core tests' independent
+# rigid-body reference.
+"$PY" -c "import pinocchio" 2>/dev/null || pymissing+=("pin")
 if [ ${#pymissing[@]} -gt 0 ]; then
   echo "install-deps: pip installing ${pymissing[*]} for $PY"
   "$PY" -m pip install -q --disable-pip-version-check "${pymissing[@]}" 2>/dev/null ||
