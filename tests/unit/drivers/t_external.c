@@ -25,6 +25,15 @@ START_TEST(cantools_oracle)
 }
 END_TEST
 
+START_TEST(rig_consistency)
+{
+	const char *py = getenv("PYTHON") ? getenv("PYTHON") : "python3";
+	char cmd[256];
+	snprintf(cmd, sizeof cmd, "%s tests/unit/drivers/rig_check.py", py);
+	ck_assert_msg(run(cmd) == 0, "rig DBC / protocol / YAML inconsistent");
+}
+END_TEST
+
 /* contactd-dbc decode: the exact JSON for a known frame, an unknown id, a
  * wrong length, a wrong kind; a malformed line is reported with file:line
  * and makes the exit status non-zero. */
@@ -105,6 +114,7 @@ Suite *suite_external(void)
 	tcase_set_timeout(tc, 120);
 	tcase_add_test(tc, cantools_oracle);
 	tcase_add_test(tc, dbc_tool_decode_json);
+	tcase_add_test(tc, rig_consistency);
 	tcase_add_loop_test(tc, fuzz_smoke, 0, 3);
 	suite_add_tcase(s, tc);
 	return s;
