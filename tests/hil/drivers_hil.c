@@ -3,10 +3,10 @@
  *   drivers_hil rx IFACE [--n N] [--ms T] [--fd] [--all] [--id HEX]... [--rcvbuf B] [--slow-us U] [--quiet]
  *       drain with cd_bus until N frames arrived (or T ms passed); print each
  *       frame as a candump line, then "stats rx=.. drops=.. ..." on stdout
- *   drivers_hil rig [--n N] [--ms T]
- *       the reference rig on vcan0..vcan3 through cd_bus + cd_devset (identity
- *       calibration, so the wrench equals the gauges): one line per frame with
- *       the SI values of every device in it
+ *   drivers_hil rig [--n N] [--ms T] [--calib FILE]
+ *       the reference rig on vcan0..vcan3 through cd_bus + cd_devset
+ *       (calibration from FILE, else identity): one line per frame with the SI
+ *       values of every device in it (F/T: gauges G and wrench W)
  *   drivers_hil recover IFACE [--ms T] [--fd]
  *       drain, service and transmit every millisecond until a frame with id
  *       7EF arrives (or T ms passed), printing bus
@@ -128,6 +128,36 @@ static int cmd_rx(int argc, char **argv)
 static const char *BUS_IF[4] = {"vcan0", "vcan1", "vcan2", "vcan3"};
 static const uint32_t BUS_ID[4] = {0x100, 0x110, 0x120, 0x130};
 
+/* Calibration file: for each sensor a line with its name, then six lines of
+ * six numbers (rows Fx..Mz).  Sensors not in the file keep the identity. */
+static double calib[3][6][6];
+
+static int read_calib(const char *path)
+{
+	static const char *fn[3] = {"base_ft", "ee_ft", "ui_ft"};
+	FILE *f = fopen(path, "r");
+	if (!f)
+		return -1;
+	char name[64];
+	while (fscanf(f, "%63s", name) == 1) {
+		int s;
+		for (s = 0; s < 3 && strcmp(name, fn[s]); s++)
+			;
+		if (s == 3) {
+			fclose(f);
+			return -1;
+		}
+		for (int r = 0; r < 6; r++)
+			for (int c = 0; c < 6; c++)
+				if (fscanf(f, "%lf", &calib[s][r][c]) != 1) {
+					fclose(f);
+					return -1;
+				}
+	}
+	fclose(f);
+	return 0;
+}
+
 static int rig_devset(const cd_dbc *db, cd_devset **ds, char *err, size_t errsz)
 {
 	cd_joint_config j[7];
@@ -159,8 +189,8 @@ static int rig_devset(const cd_dbc *db, cd_devset **ds, char *err, size_t errsz)
 			snprintf(f[s].gauge[k].message, CD_NAME_MAX, "%s", fm[s]);
 			snprintf(f[s].gauge[k].signal, CD_NAME_MAX, "%s_G%d", fp[s], k);
 			f[s].gauge[k].max_age_ns = 375000;
-			f[s].calib[k][k] = 1.0;
 		}
+		memcpy(f[s].calib, calib[s], sizeof f[s].calib);
 		snprintf(f[s].seq[0].message, CD_NAME_MAX, "%s", fm[s]);
 		snprintf(f[s].seq[0].signal, CD_NAME_MAX, "%s", fs[s]);
 	}
@@ -170,11 +200,18 @@ static int rig_devset(const cd_dbc *db, cd_devset **ds, char *err, size_t errsz)
 static int cmd_rig(int argc, char **argv)
 {
 	long n = 1, ms = 5000;
+	for (int s = 0; s < 3; s++)
+		for (int k = 0; k < 6; k++)
+			calib[s][k][k] = 1.0;
 	for (int a = 0; a < argc; a++) {
 		if (!strcmp(argv[a], "--n") && a + 1 < argc)
 			n = atol(argv[++a]);
 		else if (!strcmp(argv[a], "--ms") && a + 1 < argc)
 			ms = atol(argv[++a]);
+		else if (!strcmp(argv[a], "--calib") && a + 1 < argc && read_calib(argv[++a])) {
+			fprintf(stderr, "drivers_hil: cannot read calibration file %s\n", argv[a]);
+			return 2;
+		}
 	}
 	cd_dbc db;
 	cd_devset *ds;
@@ -236,7 +273,7 @@ static int cmd_rig(int argc, char **argv)
 					cd_ft_sample s;
 					cd_devset_ft(ds, d, &s);
 					for (int g = 0; g < 6; g++)
-						printf(" %s_G%d=%.17g", fp[d], g, s.w[g]);
+						printf(" %s_G%d=%.17g %s_W%d=%.17g", fp[d], g, s.g[g], fp[d], g, s.w[g]);
 					printf(" %s_SEQ=%u", fp[d], s.seq);
 				}
 				printf("\n");

@@ -3,13 +3,20 @@
 out of cd_bus + cd_devset with the same physical values.
 
   drivers_rig_check.py gen N FILE     write N random rig frames: "iface cansend-arg" lines
-  drivers_rig_check.py check FILE OUT compare drivers_hil rig output OUT with FILE
+  drivers_rig_check.py calib FILE     write the calibration matrices of config/rig-protocol.md
+  drivers_rig_check.py check FILE OUT compare drivers_hil rig output OUT with FILE; the
+                                      wrenches with numpy's product of matrix and gauges
 """
+SENSORS = {"BASE_FT": "base_ft", "EE_FT": "ee_ft", "UI_FT": "ui_ft"}
 import math
 import random
 import sys
 
 import cantools
+import numpy as np
+
+sys.path.insert(0, "tests/unit/drivers")
+from rig_check import md_matrices  # noqa: E402  (the published matrices)
 
 DBC = "config/rig.dbc"
 BUS = {0x100: 0, 0x110: 1, 0x120: 2, 0x130: 3}
@@ -35,6 +42,14 @@ def gen(n, path):
             f.write(f"vcan{BUS[msg.frame_id]} {msg.frame_id:03X}##1{data.hex().upper()}\n")
 
 
+def calib(path):
+    with open(path, "w") as f:
+        for name, c in md_matrices("config/rig-protocol.md").items():
+            f.write(name + "\n")
+            for row in c:
+                f.write(" ".join(repr(float(x)) for x in row) + "\n")
+
+
 def parse_out(path):
     frames = []
     for line in open(path):
@@ -47,6 +62,7 @@ def parse_out(path):
 
 def check(path, out):
     db = cantools.database.load_file(DBC)
+    cal = md_matrices("config/rig-protocol.md")
     sent = {b: [] for b in range(4)}
     for line in open(path):
         iface, arg = line.split()
@@ -80,6 +96,16 @@ def check(path, out):
                 if abs(g - v) > 1e-12 * max(1.0, abs(v)):
                     print(f"bus {b}: {msg.name}.{name}: devices {g!r}, cantools {v!r}")
                     bad += 1
+            for pfx, sname in SENSORS.items():
+                if f"{pfx}_G0" not in vals:
+                    continue
+                g = np.array([vals[f"{pfx}_G{k}"] for k in range(6)], dtype=float)
+                w = cal[sname] @ g
+                for k in range(6):
+                    got_w = float(kv[f"{pfx}_W{k}"])
+                    if abs(got_w - w[k]) > 1e-9 * max(1.0, np.abs(cal[sname][k] * g).sum()):
+                        print(f"bus {b}: {sname} W{k}: devices {got_w!r}, numpy {w[k]!r}")
+                        bad += 1
             if any(k.endswith("_STALE") for k in kv):
                 print(f"bus {b}: a joint value was stale or not from this frame: {kv}")
                 bad += 1
@@ -87,12 +113,15 @@ def check(path, out):
     if bad:
         print(f"FAIL: {bad} difference(s)")
         return 1
-    print(f"ok: {n} cansend frames on 4 buses decoded by cd_bus + cd_devset to cantools' physical values")
+    print(f"ok: {n} cansend frames on 4 buses decoded by cd_bus + cd_devset to cantools' physical values;"
+          " wrenches equal numpy's calibration products")
     return 0
 
 
 if __name__ == "__main__":
     if sys.argv[1] == "gen":
         gen(int(sys.argv[2]), sys.argv[3])
+    elif sys.argv[1] == "calib":
+        calib(sys.argv[2])
     else:
         sys.exit(check(sys.argv[2], sys.argv[3]))

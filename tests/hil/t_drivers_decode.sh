@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # Frames encoded independently (cantools) and sent by can-utils' cansend on the
 # rig's four buses are received by cd_bus (FD, exact-id filters, kernel
-# timestamps) and decoded by cd_devset to the same physical values; bad frames
+# timestamps) and decoded by cd_devset to the same physical values, the F/T
+# wrenches (rig calibration matrices) to numpy's matrix products; bad frames
 # (wrong length, classic frame for an FD id) are counted, not decoded.
 set -euo pipefail
 w=$(mktemp -d)
@@ -15,7 +16,8 @@ done
 [ -n "$PY" ] || { echo "no Python with cantools (scripts/install-deps.sh installs it)"; exit 1; }
 n=80
 $PY tests/hil/drivers_rig_check.py gen $n "$w/frames"
-build/bin/hil/drivers_hil rig --n $((n + 3)) --ms 30000 > "$w/out" 2> "$w/err" &
+$PY tests/hil/drivers_rig_check.py calib "$w/calib"
+build/bin/hil/drivers_hil rig --calib "$w/calib" --n $((n + 3)) --ms 30000 > "$w/out" 2> "$w/err" &
 pid=$!
 for _ in $(seq 100); do grep -q ready "$w/err" 2>/dev/null && break; sleep 0.05; done
 grep -q ready "$w/err" || { cat "$w/err"; echo "drivers_hil did not start"; exit 1; }
