@@ -2,7 +2,7 @@
  * DIR/drivers.json.
  *
  *  1. decode throughput: cd_dbc_decode of the rig's four 32-byte messages,
- *     round robin (frames/s; median and p99 of 1000-frame batches);
+ *     round robin (frames/s; median and p99 of 64-frame batches);
  *  2. device throughput: cd_devset_feed (decode + joints + F/T calibration);
  *  3. one tick of the rig's traffic: cd_bus_drain on four sockets (one per
  *     bus) + cd_devset_feed of the four frames + cd_devset_update.  This host
@@ -10,6 +10,7 @@
  *     struct canfd_frame-sized datagrams with SO_TIMESTAMPNS: the same
  *     recvmmsg + cmsg path, not the CAN stack's own receive cost. */
 #include <errno.h>
+#include <sched.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -109,7 +110,7 @@ int main(int argc, char **argv)
 	rig_frames(&db, fr);
 
 	/* 1. decode */
-	enum { BATCH = 1000, NB = 2000 };
+	enum { BATCH = 64, NB = 20000 };
 	static int64_t t_dec[NB], t_dev[NB];
 	double vals[16];
 	uint8_t st[16];
@@ -158,6 +159,10 @@ int main(int argc, char **argv)
 		bus[k].sock = sp[k][1]; /* stand-in for a bound CAN_RAW socket */
 		bus[k].stats.state = CD_BUS_ERROR_ACTIVE;
 	}
+	/* The tick is what the RT loop pays: measure it as the loop runs it,
+	 * under SCHED_FIFO when allowed (it is here as root), else say so. */
+	struct sched_param sp_fifo = {.sched_priority = 50};
+	bool fifo = sched_setscheduler(0, SCHED_FIFO, &sp_fifo) == 0;
 	enum { TICKS = 20000 };
 	static int64_t t_tick[TICKS];
 	uint8_t wire[72];
@@ -188,6 +193,10 @@ int main(int argc, char **argv)
 		cd_devset_update(ds, in[0].t_ns);
 		t_tick[t] = now_ns() - t0;
 	}
+	if (fifo) {
+		struct sched_param sp_other = {.sched_priority = 0};
+		sched_setscheduler(0, SCHED_OTHER, &sp_other);
+	}
 	double tm, t99;
 	pct(t_tick, TICKS, &tm, &t99);
 	cd_devset_stats dst;
@@ -197,9 +206,10 @@ int main(int argc, char **argv)
 	       dm, 1e3 / dm, d99);
 	printf("drivers: decode + devices (cd_devset_feed): median %.1f ns/frame (%.2f Mframes/s), p99 %.1f ns\n",
 	       vm, 1e3 / vm, v99);
-	printf("drivers: one rig tick (drain 4 sockets + feed 4 frames + update), AF_UNIX stand-in: "
+	printf("drivers: one rig tick (drain 4 sockets + feed 4 frames + update), AF_UNIX stand-in, %s: "
 	       "median %.2f us, p99 %.2f us = %.2f %% / %.2f %% of the 125 us period (%ld frames, %llu used)\n",
-	       tm / 1e3, t99 / 1e3, tm / 1250.0, t99 / 1250.0, frames, (unsigned long long)dst.used);
+	       fifo ? "SCHED_FIFO 50" : "SCHED_OTHER (FIFO refused)", tm / 1e3, t99 / 1e3, tm / 1250.0,
+	       t99 / 1250.0, frames, (unsigned long long)dst.used);
 	char path[512];
 	snprintf(path, sizeof path, "%s/drivers.json", dir);
 	FILE *o = fopen(path, "w");
@@ -211,8 +221,10 @@ int main(int argc, char **argv)
 	        "{\"decode_ns_per_frame\":{\"median\":%.2f,\"p99\":%.2f},\"decode_frames_per_s\":%.0f,\n"
 	        " \"devset_feed_ns_per_frame\":{\"median\":%.2f,\"p99\":%.2f},\"devset_frames_per_s\":%.0f,\n"
 	        " \"tick_drain_decode_us\":{\"median\":%.3f,\"p99\":%.3f},\"tick_fraction_of_125us\":{\"median\":%.5f,\"p99\":%.5f},\n"
-	        " \"tick_transport\":\"AF_UNIX datagram socketpair stand-in (no CAN on this host)\",\"ticks\":%d}\n",
-	        dm, d99, 1e9 / dm, vm, v99, 1e9 / vm, tm / 1e3, t99 / 1e3, tm / 125000.0, t99 / 125000.0, TICKS);
+	        " \"tick_transport\":\"AF_UNIX datagram socketpair stand-in (no CAN on this host)\",\"ticks\":%d,\n"
+	        " \"tick_sched\":\"%s\"}\n",
+	        dm, d99, 1e9 / dm, vm, v99, 1e9 / vm, tm / 1e3, t99 / 1e3, tm / 125000.0, t99 / 125000.0, TICKS,
+	        fifo ? "SCHED_FIFO 50" : "SCHED_OTHER");
 	fclose(o);
 	for (int k = 0; k < 4; k++) {
 		close(sp[k][0]);
