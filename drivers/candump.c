@@ -145,8 +145,9 @@ int cd_candump_parse(const char *line, size_t len, cd_candump_rec *rec, char *er
 			return fail(err, errsz, i - 2, line, len, "'#' (error frames are classic)");
 		if (i >= len || (h = hexval(line[i])) < 0)
 			return fail(err, errsz, i, line, len, "the FD flags hex digit after '##'");
-		if (h & ~3)
-			return fail(err, errsz, i, line, len, "FD flags 0..3 (1 = BRS, 2 = ESI)");
+		/* 4 is CANFD_FDF, which newer kernels set on every FD frame: redundant here. */
+		if (h & ~7)
+			return fail(err, errsz, i, line, len, "FD flags 0..7 (1 = BRS, 2 = ESI, 4 = FDF)");
 		if (h & 1)
 			f->flags |= CD_FRAME_BRS;
 		if (h & 2)

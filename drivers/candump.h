@@ -5,7 +5,8 @@
  *   (1699999999.123456) vcan0 123#R                 remote request, len 0
  *   (1699999999.123456) vcan0 123#R5                remote request, len 5
  *   (1699999999.123456) vcan0 123##3001122...       CAN FD; the digit after ## is
- *                                                  the flags nibble (1 = BRS, 2 = ESI)
+ *                                                  the flags nibble (1 = BRS, 2 = ESI,
+ *                                                  4 = FDF, accepted and ignored)
  *   (1699999999.123456) vcan0 20000080#0000...      error frame (CAN_ERR_FLAG in id)
  *
  * An identifier is extended when written with 8 hex digits (or when its value

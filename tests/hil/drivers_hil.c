@@ -11,6 +11,8 @@
  *       drain, service and transmit every millisecond until a frame with id
  *       7EF arrives (or T ms passed), printing bus
  *       state changes and received frames; ends with a stats line
+ *   drivers_hil parse [LOG]
+ *       candump log -> cd_candump_parse -> cd_candump_format (normal form)
  * "ready" goes to stderr once the sockets are open. */
 #include <errno.h>
 #include <stdio.h>
@@ -366,6 +368,37 @@ static int cmd_recover(int argc, char **argv)
 	return 0;
 }
 
+/* Reads a candump log and writes it back through cd_candump_parse and
+ * cd_candump_format (a normal form to compare logs from different writers). */
+static int cmd_parse(int argc, char **argv)
+{
+	FILE *f = argc > 0 ? fopen(argv[0], "r") : stdin;
+	if (!f) {
+		perror(argv[0]);
+		return 1;
+	}
+	char *line = NULL, out[CD_CANDUMP_LINE_MAX], err[160];
+	size_t cap = 0;
+	ssize_t n;
+	unsigned long no = 0;
+	int rc = 0;
+	while ((n = getline(&line, &cap, f)) >= 0) {
+		cd_candump_rec r;
+		no++;
+		int k = cd_candump_parse(line, (size_t)n, &r, err, sizeof err);
+		if (k < 0) {
+			fprintf(stderr, "%s:%lu: %s\n", argc > 0 ? argv[0] : "<stdin>", no, err);
+			rc = 1;
+		} else if (k == 0 && cd_candump_format(&r.frame, r.iface, out, sizeof out) > 0) {
+			fputs(out, stdout);
+		}
+	}
+	free(line);
+	if (f != stdin)
+		fclose(f);
+	return rc;
+}
+
 int main(int argc, char **argv)
 {
 	setvbuf(stdout, NULL, _IOLBF, 0);
@@ -375,6 +408,8 @@ int main(int argc, char **argv)
 		return cmd_rig(argc - 2, argv + 2);
 	if (argc >= 2 && !strcmp(argv[1], "recover"))
 		return cmd_recover(argc - 2, argv + 2);
+	if (argc >= 2 && !strcmp(argv[1], "parse"))
+		return cmd_parse(argc - 2, argv + 2);
 	fprintf(stderr, "usage: drivers_hil rx|rig|recover ...\n");
 	return 2;
 }

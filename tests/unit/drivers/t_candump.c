@@ -55,6 +55,9 @@ START_TEST(fd_flags)
 	ck_assert_uint_eq(r.frame.flags, CD_FRAME_FD | CD_FRAME_BRS | CD_FRAME_ESI);
 	ck_assert_uint_eq(r.frame.len, 12);
 	ck_assert_uint_eq(r.frame.data[11], 0xBB);
+	/* FDF (4) as newer kernels report it is accepted */
+	ck_assert_int_eq(parse("(0.0) vcan3 130##5AA", &r, err), 0);
+	ck_assert_uint_eq(r.frame.flags, CD_FRAME_FD | CD_FRAME_BRS);
 	/* 13 bytes is not an FD length */
 	ck_assert_int_eq(parse("(0.0) vcan3 130##100112233445566778899AABBCC", &r, err), -EINVAL);
 	ck_assert_ptr_nonnull(strstr(err, "FD length"));
@@ -90,7 +93,7 @@ START_TEST(errors_name_column)
 	ck_assert_ptr_nonnull(strstr(err, "at most 8 data bytes"));
 	ck_assert_int_eq(parse("(1.0) vcan0 80000123#00", &r, err), -EINVAL);
 	ck_assert_ptr_nonnull(strstr(err, "29-bit"));
-	ck_assert_int_eq(parse("(1.0) vcan0 123##400", &r, err), -EINVAL);
+	ck_assert_int_eq(parse("(1.0) vcan0 123##800", &r, err), -EINVAL);
 	ck_assert_ptr_nonnull(strstr(err, "FD flags"));
 	ck_assert_int_eq(parse("(1.0) averyveryverylongname 1#00", &r, err), -EINVAL);
 	ck_assert_int_eq(parse("(9999999999.0) vcan0 1#00", &r, err), -EINVAL);
