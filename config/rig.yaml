@@ -179,7 +179,7 @@ ft_bias:
 # Real-time loop. The rate is observer.rate_hz. Without permission for SCHED_FIFO
 # or mlockall the daemon warns and continues, unless require: true.
 rt:
-  priority: 80
+  priority: 80         # SCHED_FIFO 1..99 (0: no real-time scheduling)
   cpu: -1              # CPU to pin the loop to (-1: no pinning)
   require: false
   lock_memory: true
