@@ -97,6 +97,7 @@ int main(int argc, char** argv) {
     // Reference for the joint residuals: tau_ext through the first-order
     // filter r' = K (tau_ext - r) the observer realises, discretised exactly.
     std::vector<double> rf(n, 0.0);
+    VecX prev_tau_ext = VecX::Zero(n);
     const double dt = 1.0 / sc.rate_hz;
 
     // Jacobian conditioning along the path, for the plots.
@@ -140,9 +141,10 @@ int main(int argc, char** argv) {
         }
       }
       if (k > 0) {
+        // Exact for an input held from the previous tick: y_k = a y_{k-1} + (1-a) x_{k-1}.
         for (int j = 0; j < n; j++) {
           double K = cd_model_gain(m, j), a = std::exp(-K * dt);
-          rf[j] = a * rf[j] + (1 - a) * t.tau_ext[j];
+          rf[j] = a * rf[j] + (1 - a) * prev_tau_ext[j];
           jerr_max = std::max(jerr_max, std::fabs(out[0].r_joint[j] - rf[j]));
         }
         for (int i = 0; i < 2; i++) {
@@ -152,6 +154,7 @@ int main(int argc, char** argv) {
             if (s != ee && s != base) e_ui[i].add(out[i].r_sensor[s], t.ext_sensor[s]);
         }
       }
+      prev_tau_ext = t.tau_ext;
       if (k % 4 == 0) {
         Kin kin;
         nom.kinematics(t.q, t.qd, kin);

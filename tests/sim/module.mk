@@ -45,6 +45,12 @@ paper: $(BIN)/paper_fig4 $(BIN)/contactd-sim $(BIN)/contactd
 	$(BIN)/paper_fig4 tests/scenarios/decoupling.yaml config/rig.yaml $(PAPER)
 	$(BIN)/paper_fig4 tests/scenarios/decoupling.yaml config/rig.yaml $(PAPER)/rate16k 16000 > /dev/null
 	python3 tests/paper/plot_fig4.py $(PAPER)
+	$(BIN)/contactd-sim tests/scenarios/multi_contact.yaml --out $(BUILD)/scenarios/multi_contact --no-samples
+	$(BIN)/contactd --config config/rig.yaml --replay $(BUILD)/scenarios/multi_contact/can.log \
+	  --output $(PAPER)/multi_contact_contactd.jsonl --lcm-log $(PAPER)/multi_contact_contactd.lcm
+	python3 tests/paper/multi_contact.py $(BUILD)/scenarios/multi_contact $(PAPER)/multi_contact_contactd.jsonl \
+	  $(PAPER)/multi_contact_contactd.lcm $(PAPER)
+	python3 tests/paper/accuracy.py $(PAPER)
 
 # Replay pacing benchmark (a script: needs the simulator and the replayer).
 BENCHES += tests/sim/bench_replay.sh

@@ -1,0 +1,85 @@
+#!/usr/bin/env python3
+"""Accuracy of contactd against the simulator's ground truth, for every
+scenario in tests/scenarios/: each is simulated (contactd-sim), its CAN log
+processed by the daemon's offline mode (contactd --replay, the product's code
+path), and the residuals compared with the first-order filtered truth they
+converge to (same gains as the observer).
+
+    accuracy.py OUTDIR [SCENARIO.yaml ...]
+
+Per scenario: joint residual error (max, rms, N m), F/T residual error per
+sensor in the base frame (force N, moment N m; max, rms), and in contact-free
+scenarios the largest phantom segment force. Writes OUTDIR/accuracy.json.
+"""
+import glob
+import json
+import os
+import subprocess
+import sys
+
+import numpy as np
+
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+import truthlib  # noqa: E402
+
+RIG = "config/rig.yaml"
+T0, LATENCY = 1700000000.0, 80e-6   # contactd-sim's log time base (CanOut)
+CHILDREN = {"base_ft": ["ui_ft", "ee_ft"], "ui_ft": [], "ee_ft": []}
+
+
+def run(cmd):
+    r = subprocess.run(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    if r.returncode != 0:
+        sys.exit(f"{' '.join(cmd)} failed ({r.returncode}):\n{r.stderr}")
+    return r.stderr
+
+
+def main():
+    outdir = sys.argv[1]
+    scenarios = sys.argv[2:] or sorted(glob.glob("tests/scenarios/*.yaml"))
+    kj, ks = truthlib.gains(RIG)
+    results = {}
+    for sc in scenarios:
+        name = os.path.splitext(os.path.basename(sc))[0]
+        d = os.path.join("build", "scenarios", name)
+        run(["build/bin/contactd-sim", sc, "--out", d, "--no-samples"])
+        out = os.path.join(d, "contactd.jsonl")
+        run(["build/bin/contactd", "--config", RIG, "--replay", os.path.join(d, "can.log"), "--output", out])
+        meta = json.load(open(os.path.join(d, "meta.json")))
+        rate = meta["rate_hz"]
+        t, tau, ext, seg, con = truthlib.load_truth(os.path.join(d, "truth.jsonl"))
+        res = truthlib.load_residuals(out, T0, rate, LATENCY)
+        dt = 1.0 / rate
+        tau_f = truthlib.filtered(tau, kj, dt)
+        ext_f = {s: truthlib.filtered(v, ks[s], dt) for s, v in ext.items()}
+        # Skip the daemon's start-up (INIT, first observer sample).
+        ks_valid = sorted(k for k, v in res.items() if v[2] and 0 <= k < len(t))[8:]
+        rj = np.array([res[k][0] for k in ks_valid])
+        ej = np.abs(rj - tau_f[ks_valid])
+        r = {"ticks": len(ks_valid), "contacts": bool(any(con)),
+             "joint_max": float(ej.max()), "joint_rms": float(np.sqrt((ej ** 2).mean()))}
+        for s in meta["sensors"]:
+            rb = np.array([res[k][1][s] for k in ks_valid])
+            e = rb - ext_f[s][ks_valid]
+            ef, em = np.linalg.norm(e[:, :3], axis=1), np.linalg.norm(e[:, 3:], axis=1)
+            r[s] = {"force_max": float(ef.max()), "force_rms": float(np.sqrt((ef ** 2).mean())),
+                    "moment_max": float(em.max()), "moment_rms": float(np.sqrt((em ** 2).mean()))}
+        if not any(con):
+            ph = 0.0
+            for s in meta["sensors"]:
+                segw = np.array([res[k][1][s] - sum((res[k][1][c] for c in CHILDREN[s]), np.zeros(6))
+                                 for k in ks_valid])
+                ph = max(ph, float(np.linalg.norm(segw[:, :3], axis=1).max()))
+            r["phantom_segment_force_max"] = ph
+        results[name] = r
+        print(f"  {name:20s} joints {r['joint_max']:.3f}/{r['joint_rms']:.3f} N m   " +
+              "  ".join(f"{s} {r[s]['force_max']:.3f}/{r[s]['force_rms']:.3f} N" for s in meta["sensors"]) +
+              (f"   phantom {r['phantom_segment_force_max']:.3f} N" if "phantom_segment_force_max" in r else ""),
+              flush=True)
+    json.dump(results, open(os.path.join(outdir, "accuracy.json"), "w"), indent=1)
+    print(f"(max/rms error against the filtered truth; written to {outdir}/accuracy.json)")
+
+
+if __name__ == "__main__":
+    print("accuracy of contactd --replay against ground truth, per scenario:")
+    main()
