@@ -3,8 +3,12 @@
  * the one place that reads the core's internal tree (core/model.hpp) for
  * the contact code.
  */
+#include <cmath>
+#include <cstring>
 #include <vector>
 
+#include "core/dynamics.hpp"
+#include "core/isolation.hpp"
 #include "core/localize.hpp"
 #include "core/model.hpp"
 
@@ -57,3 +61,24 @@ int build_from_model(const cd_model &m, Model *out, char *err, size_t errlen)
 
 } // namespace loc
 } // namespace cd
+
+extern "C" int cd_localize(const cd_model *m, cd_ws *ws, const double *q, int segment, const double wrench[6],
+                           cd_contact *out)
+{
+    if (!m || !ws || !q || !wrench || !out || ws->m != m || segment < 0 || segment >= m->contact_model.nsegments)
+        return CD_EINVAL;
+    for (int j = 0; j < m->n; j++)
+        if (!std::isfinite(q[j]))
+            return CD_ENUM;
+    for (int i = 0; i < 6; i++)
+        if (!std::isfinite(wrench[i]))
+            return CD_ENUM;
+    double qd[CD_MAX_JOINTS] = {};
+    cd::kinematics(*m, *ws, q, qd);
+    const cd::loc::PoseSource nodes{reinterpret_cast<const unsigned char *>(&ws->ns[0].X0), sizeof(cd::NodeState)};
+    memset(out, 0, sizeof *out);
+    cd::loc::localize(m->contact_model, segment, wrench, nodes, out);
+    out->moment_sensor_norm = cd::iso::moment_about(wrench, nodes[m->contact_model.seg_node[segment]].p).norm();
+    out->last_joint = out->expected_joint = -1;
+    return 0;
+}

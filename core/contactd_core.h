@@ -34,6 +34,7 @@
 
 #include <stddef.h>
 #include "core/shapes.h"
+#include "core/contact.h"
 
 #ifdef __cplusplus
 extern "C" {
@@ -177,13 +178,16 @@ typedef struct {
     double r_sensor[CD_MAX_SENSORS][6];
     double r_sensor_base[CD_MAX_SENSORS][6]; /* same, base frame, moment about base origin */
     double sensor_R[CD_MAX_SENSORS][9], sensor_p[CD_MAX_SENSORS][3]; /* pose in base */
-    /* issue 5 appends contact fields here later */
+    /* Isolation, detection and localization of this step (core/contact.h):
+     * one entry per segment, events with tick stamps. */
+    cd_contacts contacts;
 } cd_output;
 
 /*
  * One observer step: forward kinematics, p̄ and n̄ in one forward and one
  * backward pass, the discrete observer update (trapezoidal rule, see
- * core/observer.cpp), residuals mapped to the base frame.
+ * core/observer.cpp), residuals mapped to the base frame, then the contact
+ * step (segment wrenches, detection, localization, joint check: contacts).
  * The first call after cd_ws_new/cd_observer_reset/cd_ws_set_mode records
  * p̄(0) and returns zero residuals.
  * Real-time safe: no heap, no locks, no printing, bounded time.
@@ -191,6 +195,18 @@ typedef struct {
  * CD_ENUM (non-finite input: state unchanged, output zeroed).
  */
 int cd_step(const cd_model *m, cd_ws *ws, const cd_input *in, cd_output *out);
+
+/*
+ * Localize one wrench on one segment at configuration q, as the step does
+ * for an active segment (core/contact.h lists the answers), without the
+ * detection thresholds and the joint check. wrench: [f; m about the base
+ * origin], base frame. Uses ws as scratch (its kinematics), not its observer
+ * or detection state. Returns 0 (see out->flags), or CD_EINVAL (NULL
+ * argument, segment out of range), CD_ENUM (non-finite q or wrench).
+ * Not real-time (it runs the forward kinematics; allocation-free though).
+ */
+int cd_localize(const cd_model *m, cd_ws *ws, const double *q, int segment, const double wrench[6],
+                cd_contact *out);
 
 /* Pose of link l (0 <= l < cd_model_link_count) in the base frame from the
  * last forward kinematics run on ws (cd_step, or an inspection function

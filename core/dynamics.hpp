@@ -55,6 +55,7 @@ struct cd_ws {
     cd::MatN M;
     cd::VecN b, x;
     bool have_pose;               // ns[].X0 holds a step's kinematics
+    cd::loc::State contact;       // detection state of the contact step (core/localize.hpp)
 };
 
 namespace cd {

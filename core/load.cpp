@@ -1031,6 +1031,13 @@ extern "C" int cd_model_load(const char *yaml_path, cd_model **out, char *err, s
             int crc = cd_contact_config_parse(m.get(), yaml_path, &doc, cfg.contact, &m->contact, err, errlen);
             if (crc < 0)
                 throw LoadError{crc};
+            // Localization data (prepared shapes, segments, joints); what can
+            // fail here is a collision shape, so the URDF is named.
+            char lerr[512];
+            if (cd::loc::build_from_model(*m, &m->contact_model, lerr, sizeof lerr) != 0) {
+                c.file = m->urdf_path;
+                c.fail(CD_EMODEL, 0, "%s", lerr);
+            }
         }
 #endif
     } catch (const LoadError &e) {

@@ -25,12 +25,9 @@
 #include "core/contactd_core.h"
 #include "core/spatial.hpp"
 
-#if defined(__has_include)
-#if __has_include("core/contact_config.h")
 #include "core/contact_config.h"
+#include "core/localize.hpp"
 #define CD_HAVE_CONTACT_CONFIG 1
-#endif
-#endif
 
 namespace cd {
 
@@ -94,6 +91,7 @@ struct cd_model {
     std::vector<double> segment_mass;
 #ifdef CD_HAVE_CONTACT_CONFIG
     cd_contact_config contact;                // parsed by cd_contact_config_parse
+    cd::loc::Model contact_model;             // shapes, segments, joints for localization
 #endif
 };
 

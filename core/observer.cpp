@@ -33,6 +33,7 @@ extern "C" cd_ws *cd_ws_new(const cd_model *m)
     ws->x.setZero(m->n);
     ws->initialised = false;
     ws->have_pose = false;
+    cd::loc::reset(&ws->contact);
     return ws;
 }
 
@@ -40,8 +41,10 @@ extern "C" void cd_ws_free(cd_ws *ws) { delete ws; }
 
 extern "C" void cd_observer_reset(cd_ws *ws)
 {
-    if (ws)
+    if (ws) {
         ws->initialised = false;
+        cd::loc::reset(&ws->contact); // residuals restart from zero: so does detection
+    }
 }
 
 extern "C" int cd_ws_set_mode(cd_ws *ws, int mode)
@@ -50,6 +53,7 @@ extern "C" int cd_ws_set_mode(cd_ws *ws, int mode)
         return CD_EINVAL;
     ws->mode = mode;
     ws->initialised = false;
+    cd::loc::reset(&ws->contact);
     return 0;
 }
 
@@ -207,6 +211,11 @@ extern "C" int cd_step(const cd_model *mp, cd_ws *ws, const cd_input *in, cd_out
                 out->sensor_R[s][3 * i + k] = X0.R(i, k);
         }
     }
+    // Isolation, detection, localization (core/localize.hpp), on the node
+    // poses this step's kinematics left in ws.
+    cd::loc::step(m.contact_model, &ws->contact, out->r_sensor_base, out->r_joint,
+                  cd::loc::PoseSource{reinterpret_cast<const unsigned char *>(&ws->ns[0].X0), sizeof(NodeState)},
+                  &out->contacts);
     return 0;
 }
 
