@@ -314,6 +314,119 @@ START_TEST(test_rig_tree)
 }
 END_TEST
 
+
+/* ---- end to end through cd_step: the observer, then the contact step ------ */
+
+/* The rig at rest at q with three contacts: joint torques and F/T readings a
+ * static robot would show (ṗ̄ = 0 ⇒ τ̄ = n̄ − τ̄_ext, n̄ from cd_nbar at
+ * q̇ = 0), fed to cd_step until the residuals have converged. The step's
+ * contacts must be the three points; the loop allocates nothing. */
+START_TEST(test_cd_step_end_to_end)
+{
+    Rig r;
+    ck_assert_msg(r.load(), "%s", r.err);
+    const cd_model &M = *r.m;
+    const double *q = kQ[1];
+    r.pose(q);
+    std::mt19937 g(77);
+    std::vector<Contact> cs = {sample_contact(r, "panda_link2", 40, g), sample_contact(r, "ui_handle", 12, g),
+                               sample_contact(r, "panda_rightfinger", 25, g)};
+    std::vector<Vec3> truth;
+    for (const Contact &c : cs)
+        truth.push_back(contact_point(r, c));
+    double ext[CD_MAX_SENSORS][6], tau_ext[CD_MAX_JOINTS];
+    sensor_residuals(r, cs, ext);
+    joint_residuals(r, q, cs, tau_ext);
+    double qd0[CD_MAX_JOINTS] = {}, nbar[CD_MAX_COORDS];
+    ck_assert_int_eq(cd_nbar(r.m, r.ws, q, qd0, nbar), 0);
+    cd_input in;
+    memset(&in, 0, sizeof in);
+    const int n = cd_model_joint_count(r.m);
+    for (int j = 0; j < n; j++) {
+        in.q[j] = q[j];
+        in.tau[j] = nbar[j] - tau_ext[j];
+    }
+    r.pose(q);
+    for (int s = 0; s < cd_model_sensor_count(r.m); s++) {
+        const cd::Sensor &S = M.sensors[s];
+        const Pose &X = r.nodes()[S.node];
+        /* External wrench on the distal subtree, sensor frame. */
+        Vec3 fB(ext[s][0], ext[s][1], ext[s][2]), mB(ext[s][3], ext[s][4], ext[s][5]);
+        Vec3 fs = X.R.transpose() * fB, ms = X.R.transpose() * (mB - X.p.cross(fB));
+        Vec3 tf, tm; /* τ_s = n_s − τ_ext,s */
+        for (int i = 0; i < 3; i++) {
+            tf[i] = nbar[S.coord + i] - fs[i];
+            tm[i] = nbar[S.coord + 3 + i] - ms[i];
+        }
+        /* The device reports R_devᵀ τ_s / sign (core: τ_s = sign R_dev reported). */
+        Vec3 rf = S.R_dev.transpose() * tf / S.sign, rm = S.R_dev.transpose() * tm / S.sign;
+        for (int i = 0; i < 3; i++) {
+            in.wrench[s][i] = rf[i];
+            in.wrench[s][3 + i] = rm[i];
+        }
+    }
+    in.dt = 1.0 / 8000;
+    cd_output out;
+    /* 0.6 s: every residual within e^-30 of its limit. */
+    long before = cd_test_alloc_count();
+    Eigen::internal::set_is_malloc_allowed(false);
+    int detects = 0, bad_rc = 0;
+    /* No Check assertion inside the loop: Check's own bookkeeping allocates. */
+    for (int t = 0; t < 4800; t++) {
+        bad_rc += cd_step(r.m, r.ws, &in, &out) != 0;
+        for (int e = 0; e < out.contacts.nevents; e++)
+            detects += out.contacts.event[e].kind == CD_CONTACT_EVENT_DETECT;
+    }
+    Eigen::internal::set_is_malloc_allowed(true);
+    long after = cd_test_alloc_count();
+    ck_assert_msg(after == before, "%ld allocations in 4800 steps with contacts", after - before);
+    ck_assert_int_eq(bad_rc, 0);
+    ck_assert_int_eq(detects, 3);
+    ck_assert_int_eq(out.contacts.nactive, 3);
+    ck_assert(out.contacts.tick == 4800);
+    for (size_t i = 0; i < cs.size(); i++) {
+        const cd_contact &o = out.contacts.contact[cs[i].seg];
+        ck_assert_msg(o.flags & CD_CONTACT_LOCALIZED, "segment %d flags 0x%x", cs[i].seg, o.flags);
+        ck_assert_int_eq(o.link, cs[i].link);
+        double e = (Vec3(o.point[0], o.point[1], o.point[2]) - truth[i]).norm();
+        ck_assert_msg(e < 5e-4, "%s: %.3f mm", cd_model_link_name(r.m, o.link), e * 1e3);
+        ck_assert_msg((o.flags & CD_CONTACT_JOINT_CHECKED) && !(o.flags & CD_CONTACT_JOINT_MISMATCH),
+                      "%s: flags 0x%x last %d expected %d", cd_model_link_name(r.m, o.link), o.flags, o.last_joint,
+                      o.expected_joint);
+        fprintf(stderr, "cd_step end to end: %-17s %.4f mm, since tick %llu\n", cd_model_link_name(r.m, o.link),
+                e * 1e3, (unsigned long long)o.since_tick);
+    }
+    /* Reset: detection starts over with the observer. */
+    cd_observer_reset(r.ws);
+    ck_assert_int_eq(cd_step(r.m, r.ws, &in, &out), 0);
+    ck_assert_int_eq(out.contacts.nactive, 0);
+    ck_assert(out.contacts.tick == 1);
+}
+END_TEST
+
+/* cd_localize: the C entry the inspection tool uses. */
+START_TEST(test_cd_localize_api)
+{
+    Rig r;
+    ck_assert_msg(r.load(), "%s", r.err);
+    r.pose(kQ[0]);
+    std::mt19937 g(8);
+    Contact c = sample_contact(r, "panda_link1", 30, g);
+    Vec3 p = contact_point(r, c);
+    double w[6];
+    point_wrench(p, c.f, w);
+    cd_contact o;
+    ck_assert_int_eq(cd_localize(r.m, r.ws, kQ[0], c.seg, w, &o), 0);
+    ck_assert(o.flags & CD_CONTACT_LOCALIZED);
+    ck_assert_int_eq(o.link, c.link);
+    ck_assert((Vec3(o.point[0], o.point[1], o.point[2]) - p).norm() < 5e-4);
+    ck_assert_int_eq(cd_localize(r.m, r.ws, kQ[0], 7, w, &o), CD_EINVAL);
+    ck_assert_int_eq(cd_localize(r.m, r.ws, kQ[0], -1, w, &o), CD_EINVAL);
+    w[2] = NAN;
+    ck_assert_int_eq(cd_localize(r.m, r.ws, kQ[0], c.seg, w, &o), CD_ENUM);
+}
+END_TEST
+
 extern "C" Suite *suite_isolation(void)
 {
     Suite *s = suite_create("isolation");
@@ -324,6 +437,8 @@ extern "C" Suite *suite_isolation(void)
     tcase_add_test(tc, test_rig_tree);
     tcase_add_loop_test(tc, test_three_contacts, 0, 2);
     tcase_add_test(tc, test_step_no_alloc);
+    tcase_add_test(tc, test_cd_step_end_to_end);
+    tcase_add_test(tc, test_cd_localize_api);
     suite_add_tcase(s, tc);
     return s;
 }
