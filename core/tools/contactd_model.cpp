@@ -2,10 +2,14 @@
 //
 //   contactd-model info --config FILE
 //   contactd-model dynamics --config FILE --q q1,...,qn --qd qd1,...,qdn
+//   contactd-model localize --config FILE --q q1,...,qn --segment NAME --wrench fx,fy,fz,mx,my,mz
 //
 // `info` prints joints, locked joints, sensors, segments and masses (JSON);
 // `dynamics` prints M, g, n = g − Cᵀq̇, p = M q̇ and, per sensor, the virtual
-// joint's p and n̄ in sensor coordinates [force; moment] (JSON).
+// joint's p and n̄ in sensor coordinates [force; moment] (JSON); `localize`
+// intersects the wrench's line of action (base frame, moment about the base
+// origin) with the segment's collision shapes at q and prints the contact or
+// the reason there is none (JSON, see core/contact.h).
 #include <cerrno>
 #include <cmath>
 #include <cstdio>
@@ -19,10 +23,12 @@
 static void usage(FILE *f)
 {
     fprintf(f, "usage: contactd-model info --config FILE\n"
-               "       contactd-model dynamics --config FILE --q q1,...,qn --qd qd1,...,qdn\n");
+               "       contactd-model dynamics --config FILE --q q1,...,qn --qd qd1,...,qdn\n"
+               "       contactd-model localize --config FILE --q q1,...,qn --segment NAME --wrench fx,fy,fz,mx,my,mz\n");
 }
 
-static int parse_list(const char *opt, const char *s, int n, std::vector<double> &out)
+static int parse_list(const char *opt, const char *s, int n, std::vector<double> &out,
+                      const char *what = "one per joint")
 {
     out.clear();
     const char *p = s;
@@ -43,7 +49,7 @@ static int parse_list(const char *opt, const char *s, int n, std::vector<double>
         }
     }
     if ((int)out.size() != n) {
-        fprintf(stderr, "contactd-model: %s: expected %d comma-separated values (one per joint), got %zu\n", opt, n,
+        fprintf(stderr, "contactd-model: %s: expected %d comma-separated values (%s), got %zu\n", opt, n, what,
                 out.size());
         return -1;
     }
@@ -221,6 +227,84 @@ static int dynamics(const cd_model *m, const std::vector<double> &q, const std::
     return 0;
 }
 
+// localize: the contact of one wrench on one segment (core/contact.h).
+static int localize(cd_model *m, const std::vector<double> &q, const char *segment, const std::vector<double> &w)
+{
+    int seg = -1;
+    for (int s = 0; s < cd_model_segment_count(m); s++)
+        if (strcmp(cd_model_segment_name(m, s), segment) == 0)
+            seg = s;
+    if (seg < 0) {
+        fprintf(stderr, "contactd-model localize: --segment: expected one of");
+        for (int s = 0; s < cd_model_segment_count(m); s++)
+            fprintf(stderr, "%s %s", s ? "," : "", cd_model_segment_name(m, s));
+        fprintf(stderr, ", got '%s'\n", segment);
+        return 2;
+    }
+    cd_ws *ws = cd_ws_new(m);
+    if (!ws) {
+        fprintf(stderr, "contactd-model: out of memory\n");
+        return 1;
+    }
+    cd_contact c;
+    int rc = cd_localize(m, ws, q.data(), seg, w.data(), &c);
+    cd_ws_free(ws);
+    if (rc) {
+        fprintf(stderr, "contactd-model localize: %s\n", cd_strerror(rc));
+        return 1;
+    }
+    static const struct {
+        unsigned bit;
+        const char *name, *reason;
+    } F[] = {{CD_CONTACT_LOCALIZED, "LOCALIZED", nullptr},
+             {CD_CONTACT_GRAZING, "GRAZING", nullptr},
+             {CD_CONTACT_NO_FORCE, "NO_FORCE", "force below min_force: no line of action (a pure moment?)"},
+             {CD_CONTACT_NOT_PURE_FORCE, "NOT_PURE_FORCE",
+              "moment along the force beyond moment_tol: not a single pure force"},
+             {CD_CONTACT_LINE_MISSES, "LINE_MISSES", "the line of action misses the segment's collision geometry"},
+             {CD_CONTACT_NO_GEOMETRY, "NO_GEOMETRY", "the segment has no collision shapes"}};
+    printf("{\"segment\":");
+    jstr(segment);
+    const char *reason = nullptr;
+    for (auto &f : F)
+        if ((c.flags & f.bit) && f.reason && !reason)
+            reason = f.reason;
+    if (c.flags & CD_CONTACT_LOCALIZED) {
+        printf(",\"link\":");
+        jstr(cd_model_link_name(m, c.link));
+        printf(",\"point\":");
+        jarr(c.point, 3);
+        printf(",\"point_link\":");
+        jarr(c.point_link, 3);
+        printf(",\"alpha\":");
+        jnum(c.alpha);
+        printf(",\"chord\":");
+        jnum(c.chord);
+        printf(",\"exit_link\":");
+        jstr(cd_model_link_name(m, c.exit_link));
+        printf(",\"exit_point\":");
+        jarr(c.exit_point, 3);
+    } else {
+        printf(",\"link\":null,\"point\":null,\"reason\":");
+        jstr(reason ? reason : "no point");
+    }
+    printf(",\"force\":");
+    jarr(c.force, 3);
+    printf(",\"moment_along_force\":");
+    jnum(c.moment_along_force);
+    printf(",\"moment_unexplained\":");
+    jarr(c.moment_unexplained, 3);
+    printf(",\"flags\":[");
+    bool first = true;
+    for (auto &f : F)
+        if (c.flags & f.bit) {
+            printf("%s\"%s\"", first ? "" : ",", f.name);
+            first = false;
+        }
+    printf("]}\n");
+    return 0;
+}
+
 int main(int argc, char **argv)
 {
     if (argc < 2) {
@@ -232,16 +316,18 @@ int main(int argc, char **argv)
         usage(stdout);
         return 0;
     }
-    if (cmd != "info" && cmd != "dynamics") {
-        fprintf(stderr, "contactd-model: unknown command '%s' (expected info or dynamics)\n", argv[1]);
+    if (cmd != "info" && cmd != "dynamics" && cmd != "localize") {
+        fprintf(stderr, "contactd-model: unknown command '%s' (expected info, dynamics or localize)\n", argv[1]);
         usage(stderr);
         return 2;
     }
-    const char *config = nullptr, *qs = nullptr, *qds = nullptr;
+    const char *config = nullptr, *qs = nullptr, *qds = nullptr, *segs = nullptr, *ws = nullptr;
     for (int i = 2; i < argc; i++) {
         std::string a = argv[i];
-        const char **dst = a == "--config" ? &config : a == "--q" ? &qs : a == "--qd" ? &qds : nullptr;
-        if (!dst || (cmd == "info" && dst != &config)) {
+        const char **dst = a == "--config" ? &config : a == "--q" ? &qs : a == "--qd" ? &qds
+                         : a == "--segment" ? &segs : a == "--wrench" ? &ws : nullptr;
+        if (!dst || (cmd == "info" && dst != &config) || (cmd == "dynamics" && (dst == &segs || dst == &ws)) ||
+            (cmd == "localize" && dst == &qds)) {
             fprintf(stderr, "contactd-model %s: unknown option '%s'\n", cmd.c_str(), argv[i]);
             usage(stderr);
             return 2;
@@ -260,6 +346,10 @@ int main(int argc, char **argv)
         fprintf(stderr, "contactd-model dynamics: --q and --qd are required\n");
         return 2;
     }
+    if (cmd == "localize" && (!qs || !segs || !ws)) {
+        fprintf(stderr, "contactd-model localize: --q, --segment and --wrench are required\n");
+        return 2;
+    }
     cd_model *m;
     char err[1024];
     int rc = cd_model_load(config, &m, err, sizeof err);
@@ -270,6 +360,13 @@ int main(int argc, char **argv)
     int status;
     if (cmd == "info") {
         status = info(m);
+    } else if (cmd == "localize") {
+        std::vector<double> q, w;
+        if (parse_list("--q", qs, cd_model_joint_count(m), q) ||
+            parse_list("--wrench", ws, 6, w, "fx,fy,fz,mx,my,mz: N, N·m about the base origin, base frame"))
+            status = 2;
+        else
+            status = localize(m, q, segs, w);
     } else {
         std::vector<double> q, qd;
         int n = cd_model_joint_count(m);
