@@ -8,18 +8,24 @@ w=$(mktemp -d)
 trap 'kill $(jobs -p) 2>/dev/null || true; rm -rf "$w"' EXIT
 build/bin/hil/drivers_hil recover vcan0 --ms 60000 > "$w/out" 2> "$w/err" &
 pid=$!
-for _ in $(seq 100); do grep -q ready "$w/err" 2>/dev/null && break; sleep 0.05; done
-sleep 0.2
+wait_for() {  # N PATTERN: until N lines of the helper's output match (10 s at most)
+  for _ in $(seq 200); do
+    [ "$(grep -c -- "$2" "$w/out" 2>/dev/null || true)" -ge "$1" ] && return 0
+    sleep 0.05
+  done
+  cat "$w/out"; echo "timed out waiting for $1 x '$2'"; exit 1
+}
+wait_for 1 '^state error-active'
 cansend vcan0 20000004#0004000000000000   # controller: rx warning
-sleep 0.2
+wait_for 1 '^state error-warning'
 cansend vcan0 20000204#0020000000008805   # controller: tx passive, TEC 136, REC 5
-sleep 0.2
+wait_for 1 '^state error-passive'
 cansend vcan0 20000040#0000000000000000   # bus-off
-sleep 0.2
+wait_for 1 '^state bus-off'
 cansend vcan0 20000100#0000000000000000   # restarted
-sleep 0.2
+wait_for 2 '^state error-active'
 cansend vcan0 123#AB                      # data still flows
-sleep 0.2
+wait_for 1 'rx .* 123#AB'
 cansend vcan0 7EF#00
 wait $pid
 cat "$w/out"

@@ -17,32 +17,37 @@ if $bin rx vcan9 --fd --n 1 --ms 100 2> "$w/e2"; then echo "FD opened on a class
 grep -q 'not supported' "$w/e2" || { cat "$w/e2"; echo "classic-only interface: wrong reason"; exit 1; }
 ip link del vcan9
 
+# wait_for N PATTERN: until the helper's output has N lines matching PATTERN (10 s at most)
+wait_for() {
+  for _ in $(seq 200); do
+    [ "$(grep -c -- "$2" "$w/out" 2>/dev/null || true)" -ge "$1" ] && return 0
+    sleep 0.05
+  done
+  cat "$w/out"; echo "timed out waiting for $1 x '$2'"; exit 1
+}
+
 $bin recover vcan1 --ms 60000 > "$w/out" 2> "$w/err" &
 pid=$!
-for _ in $(seq 100); do grep -q ready "$w/err" 2>/dev/null && break; sleep 0.05; done
-sleep 0.2
+wait_for 1 '^state error-active'
 cansend vcan1 123#01
-sleep 0.3
+wait_for 1 'rx .* 123#01'
 ip link set vcan1 down
-sleep 0.5
+wait_for 1 '^state down'
+sleep 0.1                       # transmits while down are refused and counted
 ip link set vcan1 up
-sleep 0.5
+wait_for 2 '^state error-active'
 cansend vcan1 123#02
-sleep 0.3
+wait_for 1 'rx .* 123#02'
 ip link del vcan1
-sleep 0.4
+wait_for 2 '^state down'
+sleep 0.1
 ip link add dev vcan1 type vcan && ip link set vcan1 mtu 72 && ip link set vcan1 up
-sleep 0.5
+wait_for 3 '^state error-active'
 cansend vcan1 123#03
-sleep 0.3
+wait_for 1 'rx .* 123#03'
 cansend vcan1 7EF#00
 wait $pid
 cat "$w/out"
-grep -q 'rx .* 123#01' "$w/out" || { echo "no frame before the outage"; exit 1; }
-grep -q 'rx .* 123#02' "$w/out" || { echo "no frame after down/up"; exit 1; }
-grep -q 'rx .* 123#03' "$w/out" || { echo "no frame after delete/create"; exit 1; }
-[ "$(grep -c '^state down' "$w/out")" -ge 2 ] || { echo "two outages not both reported"; exit 1; }
-[ "$(grep -c '^state error-active' "$w/out")" -ge 3 ] || { echo "bus not back to error-active twice"; exit 1; }
 stats=$(grep '^stats' "$w/out")
 down=$(sed 's/.* down=\([0-9]*\).*/\1/' <<<"$stats")
 reopens=$(sed 's/.* reopens=\([0-9]*\).*/\1/' <<<"$stats")
