@@ -49,3 +49,11 @@ $(BIN)/bench_core: $(OBJ)/bench/core/bench_core.cpp.o $(LIB)/libcontactd_core.a
 	@mkdir -p $(@D)
 	$(CXX) $(LDFLAGS) -o $@ $^ $(CORE_LDLIBS) $(LDLIBS)
 BENCHES += $(BIN)/bench_core
+
+# Benchmark: contact localization per shape, per contact and per tick.
+$(BIN)/bench_localize: $(OBJ)/bench/core/bench_localize.cpp.o $(LIB)/libcontactd_core.a
+	@mkdir -p $(@D)
+	$(CXX) $(LDFLAGS) -o $@ $^ $(CORE_LDLIBS) $(LDLIBS)
+BENCHES += $(BIN)/bench_localize
+# test_localize runs `contactd-model localize`.
+$(BIN)/test_core: | $(BIN)/contactd-model
