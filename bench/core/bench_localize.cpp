@@ -225,6 +225,67 @@ int main(int argc, char **argv)
                                   })));
     }
 
+    // ---- per tick: the whole cd_step (observer + contact step) ---------------
+    // The rig at rest with the same three contacts: static joint torques and
+    // F/T readings (τ̄ = n̄ − τ̄_ext), so the observer's residuals converge to
+    // the contact wrenches and the step localizes all three every tick.
+    {
+        const cd_model &M = *r.m;
+        double qd0[CD_MAX_JOINTS] = {}, nbar[CD_MAX_COORDS];
+        cd_nbar(r.m, r.ws, kQ[0], qd0, nbar);
+        r.pose(kQ[0]);
+        double ext[CD_MAX_SENSORS][6] = {};
+        for (C &c : cs) {
+            double w[6];
+            point_wrench(c.p, c.f, w);
+            for (int s = c.seg; s >= 0; s = cd_model_sensor_parent(r.m, s))
+                for (int i = 0; i < 6; i++)
+                    ext[s][i] += w[i];
+        }
+        cd_input with, without;
+        memset(&with, 0, sizeof with);
+        for (int j = 0; j < cd_model_joint_count(r.m); j++) {
+            with.q[j] = kQ[0][j];
+            with.tau[j] = nbar[j] - tau[j];
+        }
+        without = with;
+        for (int j = 0; j < cd_model_joint_count(r.m); j++)
+            without.tau[j] = nbar[j];
+        for (int s = 0; s < cd_model_sensor_count(r.m); s++) {
+            const cd::Sensor &S = M.sensors[s];
+            const Pose &X = r.nodes()[S.node];
+            Vec3 fB(ext[s][0], ext[s][1], ext[s][2]), mB(ext[s][3], ext[s][4], ext[s][5]);
+            Vec3 fs = X.R.transpose() * fB, ms = X.R.transpose() * (mB - X.p.cross(fB));
+            Vec3 tf0(nbar[S.coord], nbar[S.coord + 1], nbar[S.coord + 2]);
+            Vec3 tm0(nbar[S.coord + 3], nbar[S.coord + 4], nbar[S.coord + 5]);
+            Vec3 rf = S.R_dev.transpose() * (tf0 - fs) / S.sign, rm = S.R_dev.transpose() * (tm0 - ms) / S.sign;
+            Vec3 rf0 = S.R_dev.transpose() * tf0 / S.sign, rm0 = S.R_dev.transpose() * tm0 / S.sign;
+            for (int i = 0; i < 3; i++) {
+                with.wrench[s][i] = rf[i];
+                with.wrench[s][3 + i] = rm[i];
+                without.wrench[s][i] = rf0[i];
+                without.wrench[s][3 + i] = rm0[i];
+            }
+        }
+        with.dt = without.dt = 1.0 / 8000;
+        for (int e = 0; e < 2; e++) {
+            const cd_input &in = e ? without : with;
+            cd_observer_reset(r.ws);
+            cd_output out;
+            for (int t = 0; t < 4800; t++)
+                cd_step(r.m, r.ws, &in, &out);
+            if (e == 0 && out.contacts.nactive != 3) {
+                fprintf(stderr, "bench_localize: cd_step found %d of 3 contacts\n", out.contacts.nactive);
+                return 1;
+            }
+            stats.push_back(summarize(e ? "cd_step_no_contact_ns" : "cd_step_3_contacts_ns",
+                                      time_batches(20000, 1, [&](int) {
+                                          cd_step(r.m, r.ws, &in, &out);
+                                          sink = out.contacts.contact[0].point[0];
+                                      })));
+        }
+    }
+
     // ---- print and write -----------------------------------------------------
     printf("bench_localize (reference rig, libccd tolerance %.1e m)\n", tol);
     printf("  %-48s %10s %10s\n", "stage", "median", "p99");
