@@ -11,6 +11,7 @@
 #include <cstdio>
 #include <fstream>
 #include <sstream>
+#include <sys/wait.h>
 #include <unistd.h>
 #include <cstring>
 #include <random>
@@ -454,6 +455,100 @@ START_TEST(test_mesh_handle)
 }
 END_TEST
 
+
+/* ---- the inspection tool --------------------------------------------------- */
+
+static std::string run(const std::string &cmd, int *status)
+{
+    FILE *f = popen((cmd + " 2>&1").c_str(), "r");
+    ck_assert_ptr_nonnull(f);
+    std::string out;
+    char buf[512];
+    while (fgets(buf, sizeof buf, f))
+        out += buf;
+    int st = pclose(f);
+    *status = WIFEXITED(st) ? WEXITSTATUS(st) : -1;
+    return out;
+}
+
+/* Numbers after "key":[ in a JSON line. */
+static Vec3 json_vec(const std::string &j, const char *key)
+{
+    std::string k = std::string("\"") + key + "\":[";
+    size_t a = j.find(k);
+    ck_assert_msg(a != std::string::npos, "no %s in %s", key, j.c_str());
+    Vec3 v;
+    ck_assert_int_eq(sscanf(j.c_str() + a + k.size(), "%lf,%lf,%lf", &v[0], &v[1], &v[2]), 3);
+    return v;
+}
+
+START_TEST(test_tool_localize)
+{
+    const char *tool = "build/bin/contactd-model";
+    ck_assert_msg(access(tool, X_OK) == 0, "%s not built (make all builds it)", tool);
+    Rig r;
+    load_rig(r);
+    r.pose(kQ[1]);
+    std::mt19937 g(4);
+    /* A pushing contact on link 6 of the structure. */
+    int link = r.link_index("panda_link6"), s = cd_model_link_segment(r.m, link);
+    std::vector<int> shapes = r.segment_shapes(s);
+    Vec3 p = Vec3::Zero(), f = Vec3::Zero();
+    bool ok = false;
+    for (int attempt = 0; attempt < 3000 && !ok; attempt++) {
+        int k = shapes[g() % shapes.size()];
+        if (r.lm.shapes[k].link != link)
+            continue;
+        Vec3 xs, ns;
+        surface_point(r.lm.shapes[k], g, &xs, &ns);
+        Pose S = r.shape_pose(k);
+        p = S.R * xs + S.p;
+        Vec3 n = S.R * ns;
+        double a;
+        int kk;
+        if (r.inside(shapes, p, 5e-4, nullptr, k) || r.march_entry(shapes, p, -n, -1.2, -1e-3, 5e-4, &a, &kk) ||
+            r.inside(shapes, p + 1.2 * n, 0))
+            continue;
+        f = -22.0 * n;
+        ok = true;
+    }
+    ck_assert(ok);
+    double w[6];
+    point_wrench(p, f, w);
+    char cmd[1024];
+    snprintf(cmd, sizeof cmd,
+             "%s localize --config config/rig.yaml --q %.17g,%.17g,%.17g,%.17g,%.17g,%.17g,%.17g --segment base_ft "
+             "--wrench %.17g,%.17g,%.17g,%.17g,%.17g,%.17g",
+             tool, kQ[1][0], kQ[1][1], kQ[1][2], kQ[1][3], kQ[1][4], kQ[1][5], kQ[1][6], w[0], w[1], w[2], w[3], w[4],
+             w[5]);
+    int st;
+    std::string out = run(cmd, &st);
+    ck_assert_msg(st == 0, "exit %d: %s", st, out.c_str());
+    ck_assert_msg(out.find("\"link\":\"panda_link6\"") != std::string::npos, "%s", out.c_str());
+    ck_assert_msg(out.find("\"flags\":[\"LOCALIZED\"") != std::string::npos, "%s", out.c_str());
+    ck_assert((json_vec(out, "point") - p).norm() < 5e-4);
+    /* No point: the reason, and link/point null. */
+    out = run(std::string(tool) + " localize --config config/rig.yaml --q 0,0,0,0,0,0,0 --segment ee_ft --wrench "
+                                  "0,0,0,0,0,2",
+              &st);
+    ck_assert_int_eq(st, 0);
+    ck_assert_msg(out.find("\"point\":null") != std::string::npos && out.find("NO_FORCE") != std::string::npos &&
+                      out.find("\"reason\":") != std::string::npos,
+                  "%s", out.c_str());
+    /* Bad arguments: clear messages, status 2. */
+    out = run(std::string(tool) + " localize --config config/rig.yaml --q 0,0,0,0,0,0,0 --segment wrist --wrench "
+                                  "0,0,1,0,0,0",
+              &st);
+    ck_assert_int_eq(st, 2);
+    ck_assert_msg(out.find("expected one of base_ft, ui_ft, ee_ft, got 'wrist'") != std::string::npos, "%s",
+                  out.c_str());
+    out = run(std::string(tool) + " localize --config config/rig.yaml --q 0,0,0,0,0,0,0 --segment ee_ft --wrench 1,2",
+              &st);
+    ck_assert_int_eq(st, 2);
+    ck_assert_msg(out.find("--wrench: expected 6 comma-separated values") != std::string::npos, "%s", out.c_str());
+}
+END_TEST
+
 extern "C" Suite *suite_localize(void)
 {
     Suite *s = suite_create("localize");
@@ -466,6 +561,7 @@ extern "C" Suite *suite_localize(void)
     tcase_add_test(tc, test_line_misses);
     tcase_add_test(tc, test_moments_and_weak_forces);
     tcase_add_test(tc, test_mesh_handle);
+    tcase_add_test(tc, test_tool_localize);
     suite_add_tcase(s, tc);
     return s;
 }
