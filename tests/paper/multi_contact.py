@@ -3,13 +3,17 @@
 the tool (tests/scenarios/multi_contact.yaml) as contactd found them in its
 offline mode, against the simulator's ground truth.
 
-    multi_contact.py SCENARIO_DIR DAEMON_OUT.jsonl DAEMON.lcm OUTDIR
+    multi_contact.py SCENARIO_DIR DAEMON_OUT.jsonl DAEMON.lcm OUTDIR [CORE.csv]
 
 Top: each segment's external force |f| from contactd's residuals (segment
 wrench = its sensor's residual minus those of the sensors directly below,
 base frame) and the true one. Middle and bottom: the contact points contactd
 published (contacts_t, base frame) and the true points, and the point error
-in mm. Writes OUTDIR/multi_contact.png and OUTDIR/multi_contact.json.
+in mm. When the daemon's LCM log holds no contacts, the points come from
+CORE.csv (paper_multi: the same scenario through the core step in process,
+with the scenario's noise and model errors but without the CAN encoding),
+and the figure says so. Writes OUTDIR/multi_contact.png and
+OUTDIR/multi_contact.json.
 """
 import json
 import math
@@ -31,6 +35,7 @@ import truthlib  # noqa: E402
 
 def main():
     scen, out_jsonl, lcm_path, outdir = sys.argv[1:5]
+    core_csv = sys.argv[5] if len(sys.argv) > 5 else None
     meta = json.load(open(os.path.join(scen, "meta.json")))
     sensors = meta["sensors"]
     # The rig's sensor tree: base_ft above ui_ft and ee_ft.
@@ -82,26 +87,42 @@ def main():
     ax[0].set_title("segment external force: contactd (offline replay of the CAN log) vs truth")
     ax[0].legend(ncol=3, fontsize=8)
 
-    errs = {}
+    # Found points: (t, segment, point, true point) from the daemon's contacts,
+    # or else from the in-process core run.
+    found = []
+    source = "contactd --replay (contacts_t)"
     for k in ticks:
         tp = {c["segment"]: np.array(c["point_base"]) for c in truth[k]["contacts"]}
         for (seg, link, p, flags) in contacts.get(k, []):
             if flags & 1 and seg in tp:
-                errs.setdefault(seg, []).append((truth[k]["t"], 1000 * float(np.linalg.norm(p - tp[seg])), p, tp[seg]))
+                found.append((truth[k]["t"], seg, p, tp[seg]))
+    if not contacts and core_csv and os.path.exists(core_csv):
+        source = "core step in process (paper_multi; the daemon published no contacts)"
+        data = np.genfromtxt(core_csv, delimiter=",", names=True, dtype=None, encoding=None)
+        for row in data:
+            for seg in sensors:
+                if int(row[f"{seg}_flags"]) & 2 and not math.isnan(row[f"{seg}_tx"]):
+                    found.append((float(row["t"]), seg,
+                                  np.array([row[f"{seg}_px"], row[f"{seg}_py"], row[f"{seg}_pz"]], dtype=float),
+                                  np.array([row[f"{seg}_tx"], row[f"{seg}_ty"], row[f"{seg}_tz"]], dtype=float)))
+    summary["points_from"] = source
+    errs = {}
+    for (tt_, seg, p, tp) in found:
+        errs.setdefault(seg, []).append((tt_, 1000 * float(np.linalg.norm(p - tp)), p, tp))
     for i, s in enumerate(sensors):
         tt = [truth[k]["t"] for k in ticks for c in truth[k]["contacts"] if c["segment"] == s]
         pp = [c["point_base"] for k in ticks for c in truth[k]["contacts"] if c["segment"] == s]
         if pp:
             pp = np.array(pp)
             for j, axis in enumerate("xyz"):
-                ax[1].plot(tt, pp[:, j], f"C{i}", lw=3, alpha=0.35,
+                ax[1].plot(tt, pp[:, j], f"C{i}", lw=4, alpha=0.3,
                            label=f"{s} true point" if j == 0 else None)
         if s in errs:
             e = errs[s]
             pe = np.array([x[2] for x in e])
             for j in range(3):
                 ax[1].plot([x[0] for x in e], pe[:, j], f"C{i}.", ms=2,
-                           label=f"{s} contactd point" if j == 0 else None)
+                           label=f"{s} found point" if j == 0 else None)
             ax[2].semilogy([x[0] for x in e], [max(x[1], 1e-3) for x in e], f"C{i}.", ms=2, label=s)
             v = np.array([x[1] for x in e])
             summary["segments"][s].update({"point_error_mm_median": float(np.median(v)),
@@ -109,8 +130,7 @@ def main():
                                            "point_error_mm_max": float(np.max(v)),
                                            "localized_samples": len(v)})
     ax[1].set_ylabel("m (x, y, z in base)")
-    ax[1].set_title("contact points: contactd vs truth" +
-                    ("" if contacts else " (contactd published no contacts in this build)"))
+    ax[1].set_title(f"contact points (x, y, z) found vs truth; found by: {source}", fontsize=9)
     ax[1].legend(ncol=3, fontsize=8)
     ax[2].set_ylabel("point error [mm]")
     ax[2].set_xlabel("t [s]")
@@ -120,7 +140,8 @@ def main():
     png = os.path.join(outdir, "multi_contact.png")
     fig.savefig(png, dpi=90)
     json.dump(summary, open(os.path.join(outdir, "multi_contact.json"), "w"), indent=1)
-    print("\nmulti-contact (tests/scenarios/multi_contact.yaml through contactd --replay):")
+    print("\nmulti-contact (tests/scenarios/multi_contact.yaml): segment forces from contactd --replay,")
+    print(f"contact points from {source}:")
     for s, v in summary["segments"].items():
         extra = (f", point error median {v['point_error_mm_median']:.2f} mm, p90 {v['point_error_mm_p90']:.2f} mm,"
                  f" max {v['point_error_mm_max']:.2f} mm over {v['localized_samples']} samples"

@@ -15,7 +15,7 @@ trajectory: [{t: 0, q: [0.0, -0.3, 0.0, -2.0, 0.0, 1.8, 0.8]}]
 forces:
   - name: push_link3
     link: panda_link3
-    point: [0.09, 0.0, -0.15]      # on the cylinder, outward normal +x
-    force: [-20.0, 0.0, 3.0]       # into the surface, a little tangential
+    point: [-0.09, 0.0, -0.15]     # on the cylinder, outward normal -x (the side facing away from the wrist)
+    force: [20.0, 0.0, 3.0]        # into the surface, a little tangential
     frame: link
     profile: {type: ramp, t0: 0.4, t1: 0.6, t2: 1.5}

@@ -14,8 +14,8 @@ trajectory: [{t: 0, q: [0.0, -0.3, 0.0, -2.0, 0.0, 1.8, 0.8]}]
 forces:
   - name: push_link3
     link: panda_link3
-    point: [0.09, 0.0, -0.15]
-    force: [-20.0, 0.0, 3.0]
+    point: [-0.09, 0.0, -0.15]
+    force: [20.0, 0.0, 3.0]
     frame: link
     profile: {type: ramp, t0: 0.3, t1: 0.5, t2: 2.4}
   - name: press_ui

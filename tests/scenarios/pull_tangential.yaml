@@ -15,8 +15,8 @@ trajectory: [{t: 0, q: [0.0, -0.3, 0.0, -2.0, 0.0, 1.8, 0.8]}]
 forces:
   - name: pull_link3
     link: panda_link3
-    point: [0.09, 0.0, -0.15]
-    force: [15.0, 0.0, 0.0]        # along the outward normal: pulling
+    point: [-0.09, 0.0, -0.15]
+    force: [-15.0, 0.0, 0.0]       # along the outward normal (-x): pulling
     frame: link
     profile: {type: ramp, t0: 0.3, t1: 0.5, t2: 1.0}
   - name: tangential_link4

@@ -35,11 +35,14 @@ $(OBJ)/tests/paper/%.cpp.o: CXXFLAGS += $(call pkgcflags,$(SIM_PKGS)) -Wno-maybe
 $(BIN)/paper_fig4: $(OBJ)/tests/paper/fig4.cpp.o $(LIB)/libcontactd_sim.a $(LIB)/libcontactd_core.a $(LIB)/libcontactd_drivers.a
 	@mkdir -p $(@D)
 	$(CXX) $(LDFLAGS) -o $@ $< $(SIM_LDLIBS) $(SIM_CORE_LDLIBS) $(LDLIBS)
-BINS += $(BIN)/paper_fig4
+$(BIN)/paper_multi: $(OBJ)/tests/paper/multi.cpp.o $(LIB)/libcontactd_sim.a $(LIB)/libcontactd_core.a $(LIB)/libcontactd_drivers.a
+	@mkdir -p $(@D)
+	$(CXX) $(LDFLAGS) -o $@ $< $(SIM_LDLIBS) $(SIM_CORE_LDLIBS) $(LDLIBS)
+BINS += $(BIN)/paper_fig4 $(BIN)/paper_multi
 
 PAPER := $(BUILD)/paper
 .PHONY: paper
-paper: $(BIN)/paper_fig4 $(BIN)/contactd-sim $(BIN)/contactd
+paper: $(BIN)/paper_fig4 $(BIN)/paper_multi $(BIN)/contactd-sim $(BIN)/contactd
 	@mkdir -p $(PAPER)
 	@mkdir -p $(PAPER)/rate16k
 	$(BIN)/paper_fig4 tests/scenarios/decoupling.yaml config/rig.yaml $(PAPER)
@@ -48,8 +51,9 @@ paper: $(BIN)/paper_fig4 $(BIN)/contactd-sim $(BIN)/contactd
 	$(BIN)/contactd-sim tests/scenarios/multi_contact.yaml --out $(BUILD)/scenarios/multi_contact --no-samples
 	$(BIN)/contactd --config config/rig.yaml --replay $(BUILD)/scenarios/multi_contact/can.log \
 	  --output $(PAPER)/multi_contact_contactd.jsonl --lcm-log $(PAPER)/multi_contact_contactd.lcm
+	$(BIN)/paper_multi tests/scenarios/multi_contact.yaml config/rig.yaml $(PAPER)/multi_contact_core.csv
 	python3 tests/paper/multi_contact.py $(BUILD)/scenarios/multi_contact $(PAPER)/multi_contact_contactd.jsonl \
-	  $(PAPER)/multi_contact_contactd.lcm $(PAPER)
+	  $(PAPER)/multi_contact_contactd.lcm $(PAPER) $(PAPER)/multi_contact_core.csv
 	python3 tests/paper/accuracy.py $(PAPER)
 
 # Replay pacing benchmark (a script: needs the simulator and the replayer).
