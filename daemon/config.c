@@ -468,7 +468,7 @@ static int parse_rt(cdd_yaml *y, yaml_node_t *n, cdd_config *c)
 		"prefault_stack_kb", "ring_capacity", "max_frames_per_tick", NULL };
 	if (cdd_yaml_check_keys(y, n, "rt", keys))
 		return -EINVAL;
-	if (opt_int(y, n, "rt", "priority", 1, 99, &c->rt.priority) ||
+	if (opt_int(y, n, "rt", "priority", 0, 99, &c->rt.priority) ||
 	    opt_int(y, n, "rt", "cpu", -1, 1023, &c->rt.cpu) ||
 	    opt_bool(y, n, "rt", "require", &c->rt.require) ||
 	    opt_bool(y, n, "rt", "lock_memory", &c->rt.lock_memory) ||
@@ -476,6 +476,9 @@ static int parse_rt(cdd_yaml *y, yaml_node_t *n, cdd_config *c)
 	    opt_int(y, n, "rt", "ring_capacity", 2, 1 << 20, &c->rt.ring_capacity) ||
 	    opt_int(y, n, "rt", "max_frames_per_tick", 1, 4096, &c->rt.max_frames_per_tick))
 		return -EINVAL;
+	if (c->rt.priority == 0 && c->rt.require)
+		return cdd_yaml_error(y, cdd_yaml_get(y, n, "require"), "rt.require",
+				      "expected false with rt.priority: 0 (no real-time scheduling), got true");
 	int rc = c->rt.ring_capacity;
 	if (rc & (rc - 1))
 		return cdd_yaml_error(y, cdd_yaml_get(y, n, "ring_capacity"), "rt.ring_capacity",

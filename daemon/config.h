@@ -74,7 +74,7 @@ typedef struct {
 	} sensor_conv[CD_MAX_SENSORS];
 
 	struct {
-		int priority;           /* SCHED_FIFO priority 1..99 */
+		int priority;           /* SCHED_FIFO priority 1..99; 0 = stay SCHED_OTHER */
 		int cpu;                /* CPU to pin the loop to, -1 = no pinning */
 		bool require;           /* refuse to run without SCHED_FIFO + mlockall */
 		bool lock_memory;       /* mlockall(MCL_CURRENT|MCL_FUTURE) */

@@ -377,6 +377,16 @@ static void drain(cdd_loop *L, int64_t t_ns, int64_t mono_ns)
 	}
 }
 
+/* Age of a sample received at t (0: never) at tick time now. A frame that
+ * arrived between reading the clock and draining its socket is newer than the
+ * tick: it is fresh, age 0. */
+static int64_t age_of(int64_t t, int64_t now)
+{
+	if (t <= 0)
+		return -1;
+	return t > now ? 0 : now - t;
+}
+
 static int finite6(const double *w, int n)
 {
 	for (int i = 0; i < n; i++)
@@ -530,7 +540,7 @@ void cdd_loop_tick(cdd_loop *L, int64_t t_ns, int64_t mono_ns)
 			t = js.dq.t_ns;
 		if (js.tau.t_ns < t)
 			t = js.tau.t_ns;
-		hin.joint_age_ns[j] = t > 0 ? t_ns - t : -1;
+		hin.joint_age_ns[j] = age_of(t, t_ns);
 		hin.joint_finite[j] = isfinite(js.q.v) && isfinite(js.dq.v) && isfinite(js.tau.v);
 		L->in.q[j] = js.q.v;
 		L->in.qd[j] = js.dq.v;
@@ -550,7 +560,7 @@ void cdd_loop_tick(cdd_loop *L, int64_t t_ns, int64_t mono_ns)
 			t = ts.tau.t_ns;
 			L->in.wrench[s][0] = ts.tau.v + L->offset[s][0];
 		}
-		hin.sensor_age_ns[s] = t > 0 ? t_ns - t : -1;
+		hin.sensor_age_ns[s] = age_of(t, t_ns);
 		hin.sensor_finite[s] = (uint8_t)finite6(L->in.wrench[s], 6);
 	}
 
@@ -680,6 +690,11 @@ int cdd_rt_setup(cdd_loop *L, char *report, size_t replen)
 			NOTE("warning: cannot pin the loop to CPU %d (%s)\n", c->rt.cpu, strerror(r));
 			bad = 1;
 		}
+	}
+	if (c->rt.priority == 0) {
+		NOTE("note: rt.priority is 0: the loop runs without real-time scheduling\n");
+		L->rt_active = false;
+		return bad && c->rt.require ? -EPERM : 0;
 	}
 	struct sched_param sp = { .sched_priority = c->rt.priority };
 	int r = pthread_setschedparam(pthread_self(), SCHED_FIFO, &sp);

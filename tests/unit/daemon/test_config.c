@@ -142,7 +142,7 @@ END_TEST
 START_TEST(t_errors_scalar)
 {
 	expect("\nrt:", "priority: 80", "priority: 150", 0, "rt.priority",
-	       "expected an integer in 1..99, got '150'");
+	       "expected an integer in 0..99, got '150'");
 	expect("\nrt:", "  priority: 80", "  priority: 80\n  prio: 3", 1, "rt.prio",
 	       "got unknown key 'prio'");
 	expect("\nrt:", "ring_capacity: 4096", "ring_capacity: 1000", 0, "rt.ring_capacity",
