@@ -400,6 +400,174 @@ START_TEST(can_log_cantools) {
 }
 END_TEST
 
+// ---- sensor models ----------------------------------------------------------
+
+START_TEST(sensor_models) {
+  // Static hold with an exact model, so the true wrench and torque are
+  // constant; then the sensor models alone shape the readings.
+  std::string y = std::string("seed: 21\nduration: 1.0\nrig: ") + rig_path() +
+                  "\ncontroller: {kp: 300, kd: 30, feedforward: gravity, feedback: 'true'}\n"
+                  "trajectory: [{t: 0, q: " + HOLD_Q + "}]\n"
+                  "joints: {counts_per_rev: 4096, vel_resolution: 0.001, tau_noise: 0.05, tau_bias: 0.3,"
+                  " rate_hz: 4000}\n"
+                  "ft:\n  ee_ft: {rate_hz: 1000, force_noise: 0.2, moment_noise: 0.01,"
+                  " bias: [1, 2, 3, 0.1, 0.2, 0.3], drift_per_s: [0.5, 0, 0, 0, 0, -0.05]}\n";
+  Scenario sc = Scenario::load(write_tmp("sensors.yaml", y));
+  Simulator s(sc);
+  const int ee = 2;
+  const RigSensor& RS = sc.rig.sensors[ee];
+  ck_assert_str_eq(RS.name.c_str(), "ee_ft");
+  const double res = 2 * M_PI / 4096;
+  Tick t;
+  Vec6 last = Vec6::Zero(), sum = Vec6::Zero(), sq = Vec6::Zero();
+  double tsum = 0, tsq = 0;
+  long nft = 0, nj = 0;
+  for (long k = 0; k < s.ticks(); k++) {
+    s.step(t);
+    ck_assert_msg(t.ft_fresh[ee] == (k % 8 == 0), "tick %ld: F/T freshness", k);
+    ck_assert_msg(t.joint_fresh == (k % 2 == 0), "tick %ld: joint freshness", k);
+    ck_assert(t.ft_fresh[0] && t.ft_fresh[1]);  // the others at the scenario rate
+    if (!t.ft_fresh[ee]) {
+      ck_assert_msg(t.ft_reading[ee] == last, "tick %ld: reading not held between samples", k);
+    } else {
+      Vec6 w = -t.ft_true[ee], dev;
+      dev.head<3>() = RS.R_dev.transpose() * w.head<3>();
+      dev.tail<3>() = RS.R_dev.transpose() * w.tail<3>();
+      Vec6 bias;
+      bias << 1 + 0.5 * t.t, 2, 3, 0.1, 0.2, 0.3 - 0.05 * t.t;
+      Vec6 noise = t.ft_reading[ee] - dev - bias;
+      sum += noise;
+      sq += noise.cwiseProduct(noise);
+      nft++;
+      last = t.ft_reading[ee];
+    }
+    for (int j = 0; j < 7; j++) {
+      double c = t.q_meas[j] / res;
+      ck_assert_msg(std::fabs(c - std::round(c)) < 1e-6, "q_meas not on the encoder grid");
+      ck_assert(std::fabs(t.q_meas[j] - t.q[j]) <= res / 2 + 1e-12);
+    }
+    if (t.joint_fresh) {
+      double e = t.tau_meas[3] - t.tau_act[3] - 0.3;
+      tsum += e;
+      tsq += e * e;
+      nj++;
+    }
+  }
+  ck_assert_int_eq(nft, 1000);
+  for (int i = 0; i < 6; i++) {
+    double sd = i < 3 ? 0.2 : 0.01, mean = sum[i] / nft, std = std::sqrt(sq[i] / nft - mean * mean);
+    // 1000 samples: the mean within 4 sigma/sqrt(N), the spread within 10 %.
+    ck_assert_msg(std::fabs(mean) < 4 * sd / std::sqrt((double)nft), "axis %d: noise mean %g", i, mean);
+    ck_assert_msg(std::fabs(std / sd - 1) < 0.1, "axis %d: noise std %g, configured %g", i, std, sd);
+  }
+  double tm = tsum / nj, ts = std::sqrt(tsq / nj - tm * tm);
+  ck_assert_msg(std::fabs(tm) < 4 * 0.05 / std::sqrt((double)nj) && std::fabs(ts / 0.05 - 1) < 0.1,
+                "torque noise mean %g std %g", tm, ts);
+  printf("sensors: F/T at 1 kHz held 8 ticks, bias and drift exact, noise std %.4f N (0.2); torque bias %.4f+0.3\n",
+         std::sqrt(sq[0] / nft), tm);
+}
+END_TEST
+
+// ---- scenario contact geometry ----------------------------------------------
+
+// Signed distance from p (link frame) to one URDF collision primitive, and
+// the outward normal of the nearest surface.
+static double prim_distance(const urdf::Collision& c, const Vec3& p, Vec3& n) {
+  const auto& o = c.origin;
+  Mat3 R = Eigen::Quaterniond(o.rotation.w, o.rotation.x, o.rotation.y, o.rotation.z).toRotationMatrix();
+  Vec3 x = R.transpose() * (p - Vec3(o.position.x, o.position.y, o.position.z)), nl;
+  double d;
+  switch (c.geometry->type) {
+    case urdf::Geometry::SPHERE: {
+      double r = static_cast<urdf::Sphere&>(*c.geometry).radius;
+      d = x.norm() - r;
+      nl = x.normalized();
+      break;
+    }
+    case urdf::Geometry::CYLINDER: {
+      auto& cy = static_cast<urdf::Cylinder&>(*c.geometry);
+      double rho = std::hypot(x.x(), x.y()), dr = rho - cy.radius, da = std::fabs(x.z()) - cy.length / 2;
+      Vec3 radial = rho > 0 ? Vec3(x.x() / rho, x.y() / rho, 0) : Vec3::UnitX();
+      Vec3 axial(0, 0, x.z() >= 0 ? 1 : -1);
+      if (dr <= 0 && da <= 0) {
+        d = std::max(dr, da);
+        nl = dr > da ? radial : axial;
+      } else {
+        d = std::hypot(std::max(dr, 0.0), std::max(da, 0.0));
+        nl = (std::max(dr, 0.0) * radial + std::max(da, 0.0) * axial).normalized();
+      }
+      break;
+    }
+    case urdf::Geometry::BOX: {
+      auto& b = static_cast<urdf::Box&>(*c.geometry);
+      Vec3 h(b.dim.x / 2, b.dim.y / 2, b.dim.z / 2), q = x.cwiseAbs() - h;
+      int i;
+      double qmax = q.maxCoeff(&i);
+      if (qmax <= 0) {
+        d = qmax;
+        nl = Vec3::Zero();
+        nl[i] = x[i] >= 0 ? 1 : -1;
+      } else {
+        Vec3 e = q.cwiseMax(0.0);
+        d = e.norm();
+        nl = e.cwiseProduct(x.cwiseSign()).normalized();
+      }
+      break;
+    }
+    default: n = Vec3::Zero(); return 1e9;  // meshes are not used by the scenarios
+  }
+  n = R * nl;
+  return d;
+}
+
+START_TEST(scenario_contacts_on_surfaces) {
+  // Every point force of every scenario sits on its link's collision surface
+  // (within 0.05 mm, inside no primitive), and pushes into it, except the
+  // cases named for what they are: pulls point out, tangential forces along.
+  DIR* d = opendir("tests/scenarios");
+  ck_assert(d != nullptr);
+  int checked = 0;
+  while (dirent* e = readdir(d)) {
+    std::string fn = e->d_name;
+    if (fn.size() < 6 || fn.substr(fn.size() - 5) != ".yaml") continue;
+    Scenario sc = Scenario::load("tests/scenarios/" + fn);
+    auto u = urdf::parseURDFFile(sc.rig.urdf);
+    for (auto& f : sc.forces) {
+      auto link = u->getLink(f.link);
+      ck_assert_msg(link && !link->collision_array.empty(), "%s: %s has no collision geometry", fn.c_str(),
+                    f.link.c_str());
+      double best = 1e9;
+      Vec3 nbest = Vec3::Zero();
+      for (auto& c : link->collision_array) {
+        Vec3 n;
+        double dist = prim_distance(*c, f.point, n);
+        ck_assert_msg(dist > -5e-5, "%s: %s: point inside a collision shape of %s (%g m)", fn.c_str(),
+                      f.name.c_str(), f.link.c_str(), dist);
+        if (dist < best) {
+          best = dist;
+          nbest = n;
+        }
+      }
+      ck_assert_msg(std::fabs(best) < 5e-5, "%s: %s: point %g m off the surface of %s", fn.c_str(), f.name.c_str(),
+                    best, f.link.c_str());
+      ck_assert_msg(f.in_link, "%s: %s: direction check needs frame: link", fn.c_str(), f.name.c_str());
+      double c = f.force.normalized().dot(nbest);
+      if (f.name.rfind("pull", 0) == 0)
+        ck_assert_msg(c > 0.9, "%s: %s should pull (cos %g)", fn.c_str(), f.name.c_str(), c);
+      else if (f.name.rfind("tangential", 0) == 0)
+        ck_assert_msg(std::fabs(c) < 1e-3, "%s: %s should be tangential (cos %g)", fn.c_str(), f.name.c_str(), c);
+      else
+        ck_assert_msg(c < -0.9, "%s: %s should push into %s (cos %g)", fn.c_str(), f.name.c_str(),
+                      f.link.c_str(), c);
+      checked++;
+    }
+  }
+  closedir(d);
+  printf("contacts: %d scenario forces on their links' surfaces, directions as named\n", checked);
+  ck_assert_int_ge(checked, 10);
+}
+END_TEST
+
 // ---- configuration errors --------------------------------------------------
 
 static std::string load_error(const std::string& text) {
@@ -443,6 +611,8 @@ int main() {
   tcase_add_test(tc, scenarios_deterministic);
   tcase_add_test(tc, scenario_errors);
   tcase_add_test(tc, can_log_cantools);
+  tcase_add_test(tc, sensor_models);
+  tcase_add_test(tc, scenario_contacts_on_surfaces);
   suite_add_tcase(s, tc);
   SRunner* sr = srunner_create(s);
   srunner_run_all(sr, CK_NORMAL);
