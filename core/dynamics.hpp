@@ -76,5 +76,10 @@ void gravity_torque(const cd_model &m, cd_ws &ws, double *g);
 // Full Coriolis matrix (n×n, row-major) after kinematics().
 void coriolis_matrix(const cd_model &m, cd_ws &ws, double *C);
 
+// The observer part of cd_step (kinematics, p̄/n̄, observer update, residuals
+// in the base frame, sensor poses), without the contact step; same contract
+// as cd_step. cd_step = observer_step + the contact step.
+int observer_step(const cd_model *m, cd_ws *ws, const cd_input *in, cd_output *out);
+
 } // namespace cd
 #endif

@@ -50,6 +50,19 @@ $(BIN)/bench_core: $(OBJ)/bench/core/bench_core.cpp.o $(LIB)/libcontactd_core.a
 	$(CXX) $(LDFLAGS) -o $@ $^ $(CORE_LDLIBS) $(LDLIBS)
 BENCHES += $(BIN)/bench_core
 
+# Benchmark against Pinocchio (PyPI `pin`, a cmeel prefix of C++ headers and
+# libraries inside Python's site-packages; scripts/install-deps.sh installs it).
+PIN_PREFIX   := $(shell python3 -c 'import sysconfig; print(sysconfig.get_paths()["purelib"])' 2>/dev/null)/cmeel.prefix
+PIN_CXXFLAGS := -isystem $(PIN_PREFIX)/include -DPINOCCHIO_ENABLE_TEMPLATE_INSTANTIATION \
+                -DBOOST_MPL_LIMIT_LIST_SIZE=30 -DBOOST_MPL_LIMIT_VECTOR_SIZE=30 \
+                -DBOOST_MPL_CFG_NO_PREPROCESSED_HEADERS -DBOOST_FUSION_INVOKE_MAX_ARITY=12
+$(OBJ)/bench/core/bench_pinocchio.cpp.o: CXXFLAGS += $(PIN_CXXFLAGS)
+$(BIN)/bench_pinocchio: $(OBJ)/bench/core/bench_pinocchio.cpp.o $(LIB)/libcontactd_core.a
+	@mkdir -p $(@D)
+	$(CXX) $(LDFLAGS) -o $@ $^ -L$(PIN_PREFIX)/lib -Wl,-rpath,$(PIN_PREFIX)/lib -lpinocchio_default \
+	  $(CORE_LDLIBS) $(LDLIBS)
+BENCHES += $(BIN)/bench_pinocchio
+
 # Benchmark: contact localization per shape, per contact and per tick.
 $(BIN)/bench_localize: $(OBJ)/bench/core/bench_localize.cpp.o $(LIB)/libcontactd_core.a
 	@mkdir -p $(@D)

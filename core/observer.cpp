@@ -88,7 +88,7 @@ static void sensor_forces(const cd_model &m, const cd_input &in, double *tau_bar
     }
 }
 
-extern "C" int cd_step(const cd_model *mp, cd_ws *ws, const cd_input *in, cd_output *out)
+int cd::observer_step(const cd_model *mp, cd_ws *ws, const cd_input *in, cd_output *out)
 {
     if (!mp || !ws || !in || !out || ws->m != mp || !(in->dt > 0) || !std::isfinite(in->dt))
         return CD_EINVAL;
@@ -211,6 +211,15 @@ extern "C" int cd_step(const cd_model *mp, cd_ws *ws, const cd_input *in, cd_out
                 out->sensor_R[s][3 * i + k] = X0.R(i, k);
         }
     }
+    return 0;
+}
+
+extern "C" int cd_step(const cd_model *mp, cd_ws *ws, const cd_input *in, cd_output *out)
+{
+    int rc = cd::observer_step(mp, ws, in, out);
+    if (rc)
+        return rc;
+    const cd_model &m = *mp;
     // Isolation, detection, localization (core/localize.hpp), on the node
     // poses this step's kinematics left in ws.
     cd::loc::step(m.contact_model, &ws->contact, out->r_sensor_base, out->r_joint,

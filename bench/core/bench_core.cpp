@@ -82,24 +82,29 @@ int main(int argc, char **argv)
     Stat timer = summarize("timer", t);
 
     std::vector<Stat> stats;
-    auto bench_step = [&](const char *name, int mode) {
+    // The observer step alone (cd::observer_step), and the whole cd_step
+    // (observer + isolation/detection/localization) for reference.
+    auto bench_step = [&](const char *name, int mode, bool full) {
         cd_ws_set_mode(ws, mode);
         for (int k = 0; k < WARM; k++) {
             in.q[0] = q0[0] + 1e-5 * (k % 100);
-            cd_step(m, ws, &in, &out);
+            full ? cd_step(m, ws, &in, &out) : cd::observer_step(m, ws, &in, &out);
         }
         for (int k = 0; k < CALLS; k++) {
             in.q[0] = q0[0] + 1e-5 * (k % 100);   // vary the input: no cached answers
             double a = now_ns();
-            cd_step(m, ws, &in, &out);
+            if (full)
+                cd_step(m, ws, &in, &out);
+            else
+                cd::observer_step(m, ws, &in, &out);
             t[k] = now_ns() - a;
         }
         sink = out.r_joint[0] + out.r_sensor[0][2];
         stats.push_back(summarize(name, t));
     };
-    bench_step("extended", CD_MODE_EXTENDED);
-    bench_step("classical", CD_MODE_CLASSICAL);
-    bench_step("baseline", CD_MODE_BASELINE);
+    bench_step("extended", CD_MODE_EXTENDED, false);
+    bench_step("classical", CD_MODE_CLASSICAL, false);
+    bench_step("baseline", CD_MODE_BASELINE, false);
 
     // Dense route, same inputs.
     {
@@ -131,6 +136,7 @@ int main(int argc, char **argv)
         sink = p[0] + nn[0];
         stats.push_back(summarize("dense", t));
     }
+    bench_step("cd_step", CD_MODE_EXTENDED, true);
 
     printf("core observer step, reference rig (%d joints, %d sensors, n̄ = %d), %d warm calls each\n", n,
            cd_model_sensor_count(m), cd_model_coord_count(m), CALLS);
@@ -142,6 +148,8 @@ int main(int argc, char **argv)
     double ratio_cl = stats[1].median / stats[3].median;
     printf("  extended / dense (median): %.3f   classical / dense: %.3f   goal: extended < 1000 ns and <= 0.25\n",
            ratio, ratio_cl);
+    printf("  (extended/classical/baseline: the observer step; cd_step: extended observer + contact step,\n"
+           "   here with no contact active; dense: our CRBA + Coriolis matrix + gravity, p = M qd, n = g - C'qd)\n");
 
     std::string path = std::string(argv[1]) + "/bench_core.json";
     FILE *f = fopen(path.c_str(), "w");
