@@ -5,12 +5,62 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <math.h>
 
 #include "drivers/dbc.h"
 #include "drivers/devices.h"
 
-static cd_dbc db;
-static cd_devset *ds;
+static cd_dbc db, db2;
+static cd_devset *ds, *ds2;
+
+/* A second set whose F/T gauges span two frames (pairing by counter) and a
+ * float torque sensor, on ids 0x20/0x21/0x30. */
+static const char *SPLIT_DBC =
+    "BO_ 32 FTA: 8 S\n"
+    " SG_ SA : 0|8@1+ (1,0) [0|255] \"\" C\n"
+    " SG_ G0 : 8|16@1- (1,0) [-30000|30000] \"\" C\n"
+    " SG_ G1 : 24|16@1- (1,0) [-30000|30000] \"\" C\n"
+    " SG_ G2 : 40|16@1- (1,0) [-30000|30000] \"\" C\n"
+    "BO_ 33 FTB: 12 S\n"
+    " SG_ SB : 0|8@1+ (1,0) [0|255] \"\" C\n"
+    " SG_ G3 : 15|16@0- (1,0) [0|0] \"\" C\n"
+    " SG_ G4 : 31|16@0- (1,0) [0|0] \"\" C\n"
+    " SG_ G5 : 47|16@0- (1e300,0) [0|0] \"\" C\n"
+    "BO_ 48 TQ: 4 T\n"
+    " SG_ T : 0|32@1- (2,0) [0|0] \"Nm\" C\n"
+    "SIG_VALTYPE_ 48 T : 1;\n";
+
+static void setup2(void)
+{
+	char err[256];
+	if (cd_dbc_parse(&db2, SPLIT_DBC, strlen(SPLIT_DBC), "split.dbc", err, sizeof err)) {
+		fprintf(stderr, "fuzz_frame: %s\n", err);
+		abort();
+	}
+	cd_ft_config f;
+	memset(&f, 0, sizeof f);
+	snprintf(f.name, sizeof f.name, "split_ft");
+	for (int k = 0; k < 6; k++) {
+		snprintf(f.gauge[k].message, CD_NAME_MAX, "%s", k < 3 ? "FTA" : "FTB");
+		snprintf(f.gauge[k].signal, CD_NAME_MAX, "G%d", k);
+		f.gauge[k].max_age_ns = 1000000;
+		f.calib[k][(k + 2) % 6] = 1e-3 * (k + 1); /* gauge 5 x 1e300 overflows: non-finite path */
+	}
+	snprintf(f.seq[0].message, CD_NAME_MAX, "FTA");
+	snprintf(f.seq[0].signal, CD_NAME_MAX, "SA");
+	snprintf(f.seq[1].message, CD_NAME_MAX, "FTB");
+	snprintf(f.seq[1].signal, CD_NAME_MAX, "SB");
+	cd_torque_config t;
+	memset(&t, 0, sizeof t);
+	snprintf(t.name, sizeof t.name, "tq");
+	snprintf(t.tau.message, CD_NAME_MAX, "TQ");
+	snprintf(t.tau.signal, CD_NAME_MAX, "T");
+	t.tau.max_age_ns = 1000000;
+	if (cd_devset_init(&ds2, &db2, NULL, 0, &f, 1, &t, 1, err, sizeof err)) {
+		fprintf(stderr, "fuzz_frame: %s\n", err);
+		abort();
+	}
+}
 
 static void setup(void)
 {
@@ -62,8 +112,10 @@ static void setup(void)
 
 int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
 {
-	if (!ds)
+	if (!ds) {
 		setup();
+		setup2();
+	}
 	if (size < 6)
 		return 0;
 	cd_frame f;
@@ -80,6 +132,17 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
 	memcpy(f.data, data + 6, n);
 	cd_devset_feed(ds, &f);
 	cd_devset_update(ds, f.t_ns + 100000);
+	cd_frame g = f;
+	g.id = 0x20 + (f.id & 0x1) + ((f.id & 0x2) ? 0x10 : 0); /* FTA, FTB, TQ */
+	cd_devset_feed(ds2, &g);
+	cd_devset_update(ds2, g.t_ns + 100000);
+	if ((data[2] & 0x3F) == 0x3F)
+		cd_devset_ft_tare(ds2, 0, 1 + data[3] % 4);
+	cd_ft_sample fs;
+	cd_devset_ft(ds2, 0, &fs);
+	for (int k = 0; k < 6; k++)
+		if (fs.t_ns && !isfinite(fs.w[k]))
+			abort(); /* a non-finite wrench must never be published */
 	const cd_dbc_message *m = cd_dbc_find(&db, f.id, (f.flags & CD_FRAME_EFF) != 0);
 	if (m) {
 		double v[64];
