@@ -37,6 +37,11 @@ using Mat3 = Eigen::Matrix3d;
  * 0.1 µm: far below the 0.1 mm accuracy asked of localization. */
 constexpr double kTouchTol = 1e-7;
 
+/* The real-time path uses the closed form for every primitive and libccd
+ * for meshes: bench_localize measures the closed form at 10-40 ns per query
+ * against 9-20 µs for the libccd bisection at 10 µm (both agree to 10 µm), so
+ * per shape the faster engine is always the closed form where one exists.
+ * The config's `engine: ccd` forces libccd everywhere (for comparison). */
 enum class Engine { ClosedForm = 0, Ccd = 1 };
 
 /* libccd's two allocation-free intersection tests. MPR is the one used:

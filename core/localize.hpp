@@ -116,7 +116,10 @@ void reset(State *s);
 
 /*
  * Localize a single pure force for segment seg from its wrench w ([f; m
- * about the base origin], base frame) at the node poses `nodes`. Fills the
+ * about the base origin], base frame) at the node poses `nodes`: the first
+ * entry (smallest α) of the line of action into the union of the segment's
+ * shapes; pushing, pulling, tangential, missing lines, screws and weak
+ * forces each get the answer listed in core/contact.h. Fills the
  * localization fields of *c (and wrench, force, moment_along_force, flags
  * LOCALIZED / NOT_PURE_FORCE / NO_FORCE / LINE_MISSES / GRAZING /
  * NO_GEOMETRY; other flags cleared except ACTIVE, kept as given). Thresholds
