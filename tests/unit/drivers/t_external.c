@@ -8,6 +8,23 @@
 
 #include "suites.h"
 
+/* The runner's own directory: contactd-dbc and the fuzzers are built beside
+ * it, whatever BUILD was. */
+static const char *bindir(void)
+{
+	static char dir[4096];
+	if (!dir[0]) {
+		ssize_t n = readlink("/proc/self/exe", dir, sizeof dir - 1);
+		if (n <= 0)
+			return "build/bin";
+		dir[n] = '\0';
+		char *slash = strrchr(dir, '/');
+		if (slash)
+			*slash = '\0';
+	}
+	return dir;
+}
+
 static int run(const char *cmd)
 {
 	int st = system(cmd);
@@ -19,8 +36,10 @@ static int run(const char *cmd)
 START_TEST(cantools_oracle)
 {
 	const char *py = getenv("PYTHON") ? getenv("PYTHON") : "python3";
-	char cmd[512];
-	snprintf(cmd, sizeof cmd, "%s tests/unit/drivers/cantools_oracle.py --seed 4 --dbcs 40 --frames 60", py);
+	char cmd[8192];
+	snprintf(cmd, sizeof cmd,
+	         "CONTACTD_DBC='%s/contactd-dbc' %s tests/unit/drivers/cantools_oracle.py --seed 4 --dbcs 40 --frames 60",
+	         bindir(), py);
 	ck_assert_msg(run(cmd) == 0, "cantools oracle failed: %s", cmd);
 }
 END_TEST
@@ -41,7 +60,7 @@ START_TEST(dbc_tool_decode_json)
 {
 	char dir[] = "/tmp/cd_dbc_XXXXXX";
 	ck_assert_ptr_nonnull(mkdtemp(dir));
-	char log[256], out[256], errf[256], cmd[1024];
+	char log[256], out[256], errf[256], cmd[8192];
 	snprintf(log, sizeof log, "%s/in.log", dir);
 	snprintf(out, sizeof out, "%s/out.json", dir);
 	snprintf(errf, sizeof errf, "%s/err.txt", dir);
@@ -55,7 +74,7 @@ START_TEST(dbc_tool_decode_json)
 	fprintf(f, "(4.000000) vcan0 100#11\n");
 	fprintf(f, "garbage\n");
 	fclose(f);
-	snprintf(cmd, sizeof cmd, "build/bin/contactd-dbc decode " RIG_DBC " %s > %s 2> %s", log, out, errf);
+	snprintf(cmd, sizeof cmd, "'%s/contactd-dbc' decode " RIG_DBC " %s > %s 2> %s", bindir(), log, out, errf);
 	ck_assert_int_eq(run(cmd), 1);
 	static const char *want[] = {
 	    "{\"t\":1.000000,\"iface\":\"vcan0\",\"id\":256,\"message\":\"BASE_HUB\",\"signals\":{"
@@ -83,7 +102,8 @@ START_TEST(dbc_tool_decode_json)
 	char wante[512];
 	snprintf(wante, sizeof wante, "%s:5: column 1: expected '(' starting the timestamp, got 'g'\n", log);
 	ck_assert_str_eq(line, wante);
-	snprintf(cmd, sizeof cmd, "build/bin/contactd-dbc show " RIG_DBC " | grep -q '^BASE_HUB  id 0x100  32 bytes  CAN FD'");
+	snprintf(cmd, sizeof cmd,
+	         "'%s/contactd-dbc' show " RIG_DBC " | grep -q '^BASE_HUB  id 0x100  32 bytes  CAN FD'", bindir());
 	ck_assert_int_eq(run(cmd), 0);
 	snprintf(cmd, sizeof cmd, "rm -rf %s", dir);
 	run(cmd);
@@ -95,14 +115,14 @@ static const char *fuzzers[] = {"fuzz_dbc", "fuzz_frame", "fuzz_candump"};
 START_TEST(fuzz_smoke)
 {
 	const char *f = fuzzers[_i];
-	char cmd[512];
-	snprintf(cmd, sizeof cmd, "test -x build/bin/%s", f);
-	ck_assert_msg(run(cmd) == 0, "build/bin/%s missing (make builds it with clang)", f);
+	char cmd[8192];
+	snprintf(cmd, sizeof cmd, "test -x '%s/%s'", bindir(), f);
+	ck_assert_msg(run(cmd) == 0, "%s/%s missing (make builds it with clang)", bindir(), f);
 	/* New inputs go to a scratch directory, never into the seed corpus. */
 	snprintf(cmd, sizeof cmd,
-	         "d=$(mktemp -d) && build/bin/%s -runs=2000 -seed=1 -artifact_prefix=\"$d/\" \"$d\" tests/fuzz/corpus/%s "
+	         "d=$(mktemp -d) && '%s/%s' -runs=2000 -seed=1 -artifact_prefix=\"$d/\" \"$d\" tests/fuzz/corpus/%s "
 	         ">\"$d.log\" 2>&1; rc=$?; [ $rc -eq 0 ] || tail -20 \"$d.log\"; rm -rf \"$d\" \"$d.log\"; exit $rc",
-	         f, f);
+	         bindir(), f, f);
 	ck_assert_msg(run(cmd) == 0, "%s smoke run failed", f);
 }
 END_TEST
