@@ -23,9 +23,10 @@ BINS += $(BIN)/contactd
 INSTALL_BINS += $(BIN)/contactd
 
 # Benchmarks: loop wake-up latency at 8 kHz, compute per tick, replay throughput.
-$(BIN)/bench_daemon: $(OBJ)/daemon/bench_daemon.c.o $(DAEMON_LIBS)
+$(BIN)/bench_daemon: $(OBJ)/daemon/bench_daemon.c.o $(OBJ)/tests/unit/daemon/synth.c.o $(DAEMON_LIBS)
 	@mkdir -p $(@D)
-	$(CXX) $(LDFLAGS) -o $@ $(OBJ)/daemon/bench_daemon.c.o $(DAEMON_LDLIBS) $(LDLIBS)
+	$(CXX) $(LDFLAGS) -o $@ $(OBJ)/daemon/bench_daemon.c.o $(OBJ)/tests/unit/daemon/synth.c.o \
+	    $(DAEMON_LDLIBS) $(LDLIBS)
 $(OBJ)/daemon/bench_daemon.c.o: | $(LCM_STAMP)
 ifneq ($(wildcard daemon/bench_daemon.c),)
 BENCHES += $(BIN)/bench_daemon

@@ -33,83 +33,16 @@
 #include "lcmtypes/contactd_residual_t.h"
 #include "lcmtypes/contactd_status_t.h"
 #include "suites.h"
+#include "synth.h"
 
 #define RIG "config/rig.yaml"
-#define T0_US 1700000000000000LL
-static const double q0[7] = { 0.1, -0.5, 0.2, -2.0, 0.1, 1.7, 0.6 };
 
-typedef struct {
-	int ticks;
-	int step_tick;          /* joint 3 torque -5 N m from here (-1 none) */
-	int silent_msg;         /* message index 0..3 not sent in [silent_from, silent_to) */
-	int silent_from, silent_to;
-	int bad_frames;         /* wrong-length frames inserted */
-} gen_opts;
-
-static const char *msgs[4] = { "BASE_HUB", "SHOULDER_HUB", "WRIST_HUB", "TOOL_HUB" };
-static const char *ifaces[4] = { "vcan0", "vcan1", "vcan2", "vcan3" };
-
-static void set_sig(const cd_dbc *db, const cd_dbc_message *m, double *vals, const char *name, double v)
-{
-	const cd_dbc_signal *s = cd_dbc_find_signal(db, m, name);
-	ck_assert_msg(s != NULL, "signal %s", name);
-	vals[s - cd_dbc_signals(db, m)] = v;
-}
+typedef synth_opts gen_opts;
 
 static void gen_log(const char *path, const gen_opts *o)
 {
-	cd_dbc db;
-	char err[256];
-	ck_assert_int_eq(cd_dbc_load(&db, "config/rig.dbc", err, sizeof err), 0);
-	cd_model *model;
-	ck_assert_int_eq(cd_model_load(RIG, &model, err, sizeof err), 0);
-	cd_ws *ws = cd_ws_new(model);
-	double g[7];
-	ck_assert_int_eq(cd_gravity(model, ws, q0, g), 0);
-	FILE *f = fopen(path, "w");
-	ck_assert_ptr_nonnull(f);
-	for (int k = 0; k < o->ticks; k++) {
-		double tau[7];
-		memcpy(tau, g, sizeof tau);
-		if (o->step_tick >= 0 && k >= o->step_tick)
-			tau[2] -= 5.0;
-		for (int mi = 0; mi < 4; mi++) {
-			if (mi == o->silent_msg && k >= o->silent_from && k < o->silent_to)
-				continue;
-			const cd_dbc_message *m = cd_dbc_find_message(&db, msgs[mi]);
-			double vals[64] = { 0 };
-			char nm[32];
-			static const char *seqn[4] = { "BASE_SEQ", "SHOULDER_SEQ", "WRIST_SEQ", "TOOL_SEQ" };
-			set_sig(&db, m, vals, seqn[mi], k % 256);
-			static const int first[4] = { 1, 2, 5, 0 }, count[4] = { 1, 3, 3, 0 };
-			for (int j = first[mi]; j < first[mi] + count[mi]; j++) {
-				snprintf(nm, sizeof nm, "J%d_POS", j);
-				set_sig(&db, m, vals, nm, q0[j - 1]);
-				snprintf(nm, sizeof nm, "J%d_VEL", j);
-				set_sig(&db, m, vals, nm, 0);
-				snprintf(nm, sizeof nm, "J%d_TAU", j);
-				set_sig(&db, m, vals, nm, tau[j - 1]);
-			}
-			cd_frame fr;
-			ck_assert_int_eq(cd_dbc_encode(m, &db, vals, true, &fr), 0);
-			fr.t_ns = (T0_US + 100 + 125LL * k) * 1000;
-			char line[CD_CANDUMP_LINE_MAX];
-			ck_assert_int_gt(cd_candump_format(&fr, ifaces[mi], line, sizeof line), 0);
-			fputs(line, f);
-			if (o->bad_frames && k % 1000 == 500 && mi == 0) {
-				fr.len = 8;              /* wrong DLC for a 32-byte message */
-				fr.flags &= (uint8_t)~(CD_FRAME_FD | CD_FRAME_BRS);
-				cd_candump_format(&fr, ifaces[mi], line, sizeof line);
-				fputs(line, f);
-			}
-		}
-		if (k == 10)   /* a frame from a bus the config does not name */
-			fputs("(1700000000.001000) vcan9 100##1000000\n", f);
-	}
-	fclose(f);
-	cd_ws_free(ws);
-	cd_model_free(model);
-	cd_dbc_free(&db);
+	char err[512];
+	ck_assert_msg(synth_log(path, o, err, sizeof err) == 0, "%s", err);
 }
 
 /* A run: what the records said at each tick. */

@@ -1,0 +1,218 @@
+/* Benchmark of the daemon (make bench): prints its figures and writes
+ * DIR/daemon.json.
+ *
+ *  1. The live loop at the configured rate (8 kHz) for 10 s under SCHED_FIFO
+ *     with mlockall, on the host: wake-up latency (actual wake minus deadline)
+ *     p50/p99/p99.9/max, overruns, and the work time per tick. The buses are
+ *     replaced by the rig's traffic synthesized in memory and time-shifted to
+ *     the wall clock, so every tick decodes four hub frames and runs the full
+ *     core step, as on the robot (no CAN needed).
+ *  2. Compute time per tick offline (the same tick body back to back): median
+ *     and p99, and the ratio of the p99 to the 125 us period.
+ *  3. Offline replay throughput: ticks per second through the loop and the
+ *     publisher (JSON lines and LCM event log written to /dev/null).
+ * BENCH_SECONDS overrides the 10 s of part 1.
+ */
+#include <errno.h>
+#include <inttypes.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <time.h>
+
+#include "core/contactd_core.h"
+#include "daemon/config.h"
+#include "daemon/hist.h"
+#include "daemon/loop.h"
+#include "daemon/publish.h"
+#include "tests/unit/daemon/synth.h"
+
+static int64_t now_ns(clockid_t c)
+{
+	struct timespec t;
+	clock_gettime(c, &t);
+	return (int64_t)t.tv_sec * 1000000000LL + t.tv_nsec;
+}
+
+static cdd_config cfg;
+static cd_model *model;
+
+static int open_loop(cdd_loop *L, const cd_frame *frames, size_t n)
+{
+	char err[1024];
+	if (cdd_loop_init(L, &cfg, model, false, err, sizeof err)) {
+		fprintf(stderr, "bench_daemon: %s\n", err);
+		return -1;
+	}
+	cd_frame *copy = malloc(n * sizeof *copy);
+	if (!copy)
+		return -1;
+	memcpy(copy, frames, n * sizeof *copy);
+	L->log = copy;
+	L->nlog = n;
+	return 0;
+}
+
+static uint64_t seen_records, stepped_records;
+
+static void drop_records(void *arg)
+{
+	cdd_loop *L = arg;
+	const cdd_record *r;
+	while ((r = cdd_ring_peek(&L->ring))) {
+		seen_records++;
+		stepped_records += r->stepped;
+		cdd_ring_release(&L->ring);
+	}
+}
+
+static void pub_drain(void *p)
+{
+	cdd_pub_consume(p);
+}
+
+int main(int argc, char **argv)
+{
+	const char *dir = argc > 1 ? argv[1] : "build/bench";
+	double seconds = getenv("BENCH_SECONDS") ? atof(getenv("BENCH_SECONDS")) : 10.0;
+	char err[1024];
+	if (cdd_config_load("config/rig.yaml", &cfg, err, sizeof err) ||
+	    cd_model_load("config/rig.yaml", &model, err, sizeof err)) {
+		fprintf(stderr, "bench_daemon: %s\n", err);
+		return 1;
+	}
+	double rate = cd_model_rate_hz(model);
+	int live_ticks = (int)(seconds * rate);
+
+	/* 1. Live loop, synthesized traffic shifted to the wall clock. */
+	static cdd_loop L;
+	cd_frame *frames;
+	size_t nframes;
+	int64_t start_rt = now_ns(CLOCK_REALTIME) + 50000000;   /* frames from 50 ms ahead */
+	/* Traffic for longer than the run: overruns stretch the wall time. */
+	synth_opts so = { .ticks = live_ticks + live_ticks / 4 + 8000, .step_tick = -1, .silent_msg = -1,
+			  .t0_ns = start_rt };
+	if (synth_frames(&so, &frames, &nframes, err, sizeof err)) {
+		fprintf(stderr, "bench_daemon: %s\n", err);
+		return 1;
+	}
+	if (open_loop(&L, frames, nframes))
+		return 1;
+	char rep[1024];
+	int rc = cdd_rt_setup(&L, rep, sizeof rep);
+	if (rep[0])
+		fputs(rep, stdout);
+	(void)rc;
+	/* A consumer is not needed: records are released after every tick by a
+	 * low-cost drop so the ring never fills (the LCM thread's cost is not part
+	 * of the loop). */
+	cdd_loop_run_live(&L, 1);   /* first tick: page in everything */
+	drop_records(&L);
+	seen_records = stepped_records = 0;
+	cdd_hist_reset(&L.wake_hist);
+	cdd_hist_reset(&L.compute_hist);
+	L.overruns = 0;
+	int64_t t_begin = now_ns(CLOCK_MONOTONIC);
+	int64_t done = 1;
+	while (done < live_ticks) {
+		int64_t chunk = done + 800 < live_ticks ? done + 800 : live_ticks;
+		cdd_loop_run_live(&L, chunk);
+		drop_records(&L);
+		done = L.tick;
+	}
+	int64_t t_end = now_ns(CLOCK_MONOTONIC);
+	double stepped_pct = seen_records ? 100.0 * (double)stepped_records / (double)seen_records : 0;
+	cdd_hist wake = L.wake_hist, comp = L.compute_hist;
+	uint64_t overruns = L.overruns;
+	bool rt = L.rt_active, locked = L.mem_locked;
+	int64_t live_done = L.tick;
+	cdd_loop_free(&L);
+	free(frames);
+
+	printf("live loop: %" PRId64 " ticks at %.0f Hz in %.2f s, %s%s; the full core step ran in %.1f %% of the ticks\n",
+	       live_done, rate, (double)(t_end - t_begin) * 1e-9, rt ? "SCHED_FIFO" : "no SCHED_FIFO",
+	       locked ? " + mlockall" : "", stepped_pct);
+	printf("  wake-up latency: p50 %.2f us, p99 %.2f us, p99.9 %.2f us, max %.2f us; overruns %" PRIu64 "\n",
+	       cdd_hist_quantile(&wake, 0.5) / 1e3, cdd_hist_quantile(&wake, 0.99) / 1e3,
+	       cdd_hist_quantile(&wake, 0.999) / 1e3, wake.max / 1e3, overruns);
+	printf("  work per tick (drain + decode + health + step + hand-off): p50 %.2f us, p99 %.2f us, max %.2f us\n",
+	       cdd_hist_quantile(&comp, 0.5) / 1e3, cdd_hist_quantile(&comp, 0.99) / 1e3, comp.max / 1e3);
+
+	/* 2. Offline tick body back to back. */
+	static cdd_loop O;
+	synth_opts so2 = { .ticks = 40000, .step_tick = 20000, .silent_msg = -1 };
+	if (synth_frames(&so2, &frames, &nframes, err, sizeof err) || open_loop(&O, frames, nframes))
+		return 1;
+	cdd_hist tick;
+	cdd_hist_reset(&tick);
+	int64_t t0 = O.log[0].t_ns;
+	for (int k = 0; k < 40000; k++) {
+		int64_t t = t0 + 125000LL * k;
+		int64_t a = now_ns(CLOCK_MONOTONIC);
+		cdd_loop_tick(&O, t, t);
+		int64_t b = now_ns(CLOCK_MONOTONIC);
+		if (k >= 1000)
+			cdd_hist_add(&tick, b - a);
+		drop_records(&O);
+	}
+	double period_us = 1e6 / rate;
+	double p50 = cdd_hist_quantile(&tick, 0.5) / 1e3, p99 = cdd_hist_quantile(&tick, 0.99) / 1e3;
+	printf("tick body offline (%" PRIu64 " ticks): p50 %.2f us, p99 %.2f us, max %.2f us; p99 = %.1f %% of the %.0f us period\n",
+	       tick.count, p50, p99, tick.max / 1e3, 100 * p99 / period_us, period_us);
+	cdd_loop_free(&O);
+
+	/* 3. Replay throughput through loop + publisher. */
+	static cdd_loop R;
+	if (open_loop(&R, frames, nframes))
+		return 1;
+	FILE *jf = fopen("/dev/null", "w");
+	lcm_eventlog_t *el = lcm_eventlog_create("/dev/null", "w");
+	cdd_pub P;
+	if (!jf || !el || cdd_pub_init(&P, &R, NULL, el, jf))
+		return 1;
+	int64_t r0 = now_ns(CLOCK_MONOTONIC);
+	cdd_loop_run_offline(&R, pub_drain, &P);
+	int64_t r1 = now_ns(CLOCK_MONOTONIC);
+	double tps = (double)R.tick / ((double)(r1 - r0) * 1e-9);
+	printf("offline replay with JSON lines + LCM log output: %" PRId64 " ticks in %.3f s = %.0f ticks/s (%.1fx real time)\n",
+	       R.tick, (double)(r1 - r0) * 1e-9, tps, tps / rate);
+	/* Without outputs: the loop alone. */
+	cdd_pub_free(&P);
+	fclose(jf);
+	lcm_eventlog_destroy(el);
+	cdd_loop_free(&R);
+	static cdd_loop R2;
+	if (open_loop(&R2, frames, nframes))
+		return 1;
+	r0 = now_ns(CLOCK_MONOTONIC);
+	cdd_loop_run_offline(&R2, drop_records, &R2);
+	r1 = now_ns(CLOCK_MONOTONIC);
+	double tps2 = (double)R2.tick / ((double)(r1 - r0) * 1e-9);
+	printf("offline replay, loop only: %.0f ticks/s (%.1fx real time)\n", tps2, tps2 / rate);
+	cdd_loop_free(&R2);
+	free(frames);
+
+	char path[4096];
+	snprintf(path, sizeof path, "%s/daemon.json", dir);
+	FILE *f = fopen(path, "w");
+	if (!f) {
+		fprintf(stderr, "bench_daemon: %s: %s\n", path, strerror(errno));
+		return 1;
+	}
+	fprintf(f, "{\"live\":{\"rate_hz\":%.0f,\"seconds\":%.3f,\"ticks\":%" PRId64 ",\"sched_fifo\":%s,"
+		"\"mlockall\":%s,\"wake_p50_us\":%.3f,\"wake_p99_us\":%.3f,\"wake_p999_us\":%.3f,"
+		"\"wake_max_us\":%.3f,\"overruns\":%" PRIu64 ",\"work_p50_us\":%.3f,\"work_p99_us\":%.3f,"
+		"\"work_max_us\":%.3f,\"stepped_pct\":%.2f},\"tick_offline\":{\"p50_us\":%.3f,\"p99_us\":%.3f,\"max_us\":%.3f,"
+		"\"p99_fraction_of_period\":%.4f},\"replay\":{\"ticks_per_s_with_outputs\":%.0f,"
+		"\"ticks_per_s_loop_only\":%.0f}}\n",
+		rate, (double)(t_end - t_begin) * 1e-9, live_done, rt ? "true" : "false",
+		locked ? "true" : "false", cdd_hist_quantile(&wake, 0.5) / 1e3,
+		cdd_hist_quantile(&wake, 0.99) / 1e3, cdd_hist_quantile(&wake, 0.999) / 1e3,
+		wake.max / 1e3, overruns, cdd_hist_quantile(&comp, 0.5) / 1e3,
+		cdd_hist_quantile(&comp, 0.99) / 1e3, comp.max / 1e3, stepped_pct, p50, p99, tick.max / 1e3,
+		p99 / period_us, tps, tps2);
+	fclose(f);
+	printf("wrote %s\n", path);
+	cd_model_free(model);
+	return 0;
+}
