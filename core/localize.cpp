@@ -201,7 +201,9 @@ void localize(const Model &m, int seg, const double w[6], const PoseSource &node
     c->link = c->exit_link = -1;
     c->alpha = c->chord = 0;
     c->moment_along_force = F > 0 ? mo.dot(f) / F : 0;
-    if (!(F >= sc.min_force)) {
+    /* A non-finite wrench has no line (cd_step refuses non-finite input, so
+     * this guards direct callers): reported like a missing force. */
+    if (!(F >= sc.min_force) || !mo.allFinite() || !std::isfinite(F)) {
         c->flags |= CD_CONTACT_NO_FORCE;
         return;
     }

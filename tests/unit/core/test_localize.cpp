@@ -338,6 +338,15 @@ START_TEST(test_moments_and_weak_forces)
     memset(&c, 0, sizeof c);
     cd::loc::localize(r.lm, s, w, r.nodes(), &c);
     ck_assert(c.flags & CD_CONTACT_NO_FORCE);
+    /* Non-finite parts: no line, never a point. */
+    for (int k = 0; k < 6; k++) {
+        point_wrench(H.p, Vec3(0, 0, -20), w);
+        w[k] = k % 2 ? NAN : INFINITY;
+        memset(&c, 0, sizeof c);
+        cd::loc::localize(r.lm, s, w, r.nodes(), &c);
+        ck_assert_msg((c.flags & CD_CONTACT_NO_FORCE) && !(c.flags & CD_CONTACT_LOCALIZED), "w[%d]: flags 0x%x", k,
+                      c.flags);
+    }
     /* A wrench with a moment along the force (a screw): not a pure force.
      * m·f̂ just above and just below the tolerance. */
     Vec3 f(0, 0, -20);
