@@ -401,8 +401,13 @@ static int parse_sg(parser *p)
 	skip_blank(p);
 	if (p->i >= p->n || p->s[p->i] != '"')
 		EXPECT(p, "quoted unit");
-	if ((rc = tok_string(p, s->unit, sizeof s->unit, "unit")))
-		return rc;
+	{
+		/* Units only select an SI factor; an overlong one is kept truncated. */
+		char unit[256];
+		if ((rc = tok_string(p, unit, sizeof unit, "unit")))
+			return rc;
+		snprintf(s->unit, sizeof s->unit, "%.*s", (int)sizeof s->unit - 1, unit);
+	}
 	/* Receivers: comma-separated node names up to the end of the line. */
 	while (!at_eol(p)) {
 		char node[CD_NAME_MAX];

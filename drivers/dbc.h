@@ -34,7 +34,7 @@ typedef enum { CD_MUX_NONE = 0, CD_MUX_SWITCH = 1, CD_MUX_MUXED = 2 } cd_mux_kin
 
 typedef struct cd_dbc_signal {
 	char     name[CD_NAME_MAX];
-	char     unit[CD_UNIT_MAX];
+	char     unit[CD_UNIT_MAX];  /* truncated to CD_UNIT_MAX-1 bytes if longer */
 	uint16_t start;        /* DBC start bit (Intel: LSB; Motorola: MSB, sawtooth numbering) */
 	uint8_t  length;       /* 1..64 bits (32 for float, 64 for double) */
 	uint8_t  order;        /* cd_byte_order */

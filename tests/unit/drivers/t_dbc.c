@@ -2,6 +2,7 @@
  * file:line.  (Independent cross-checks with cantools: t_external.c.) */
 #include <errno.h>
 #include <math.h>
+#include <stdlib.h>
 #include <string.h>
 
 #include "drivers/dbc.h"
@@ -262,6 +263,32 @@ START_TEST(errors_name_file_and_line)
 }
 END_TEST
 
+START_TEST(crlf_and_long_unit)
+{
+	/* The same database with Windows line ends reads the same. */
+	size_t n = strlen(TEST_DBC);
+	char *crlf = malloc(2 * n + 1), *q = crlf;
+	for (size_t k = 0; k < n; k++) {
+		if (TEST_DBC[k] == '\n')
+			*q++ = '\r';
+		*q++ = TEST_DBC[k];
+	}
+	cd_dbc d;
+	char err[256];
+	ck_assert_msg(cd_dbc_parse(&d, crlf, (size_t)(q - crlf), "crlf.dbc", err, sizeof err) == 0, "%s", err);
+	free(crlf);
+	ck_assert_uint_eq(d.n_messages, 7);
+	ck_assert_uint_eq(d.n_signals, 13);
+	const cd_dbc_message *m = cd_dbc_find_message(&d, "INTEL");
+	ck_assert_str_eq(cd_dbc_find_signal(&d, m, "B")->unit, "rad");
+	cd_dbc_free(&d);
+	const char *lu = "BO_ 1 A: 8 N\n SG_ x : 0|8@1+ (1,0) [0|0] \"abcdefghijklmnopqrstuvwxyz0123\" N\n";
+	ck_assert_int_eq(cd_dbc_parse(&d, lu, strlen(lu), "lu.dbc", err, sizeof err), 0);
+	ck_assert_str_eq(d.signals[0].unit, "abcdefghijklmnopqrstuvw");
+	cd_dbc_free(&d);
+}
+END_TEST
+
 START_TEST(load_missing_file)
 {
 	cd_dbc d;
@@ -299,6 +326,7 @@ Suite *suite_dbc(void)
 	TCase *te = tcase_create("errors");
 	tcase_add_loop_test(te, errors_name_file_and_line, 0, (int)(sizeof bad / sizeof bad[0]));
 	tcase_add_test(te, load_missing_file);
+	tcase_add_test(te, crlf_and_long_unit);
 	tcase_add_test(te, rig_dbc_loads);
 	suite_add_tcase(s, te);
 	return s;
