@@ -328,12 +328,14 @@ END_TEST
 
 static std::string run_prefix(const Scenario& sc, long ticks) {
   Simulator s(sc);
+  CanOut co(sc.rig, s.nominal());
   Tick t;
   std::string out;
   for (long k = 0; k < ticks; k++) {
     s.step(t);
     out += truth_line(s, t);
     out += samples_line(s, t);
+    co.tick(t, out);
   }
   return out;
 }
