@@ -4,7 +4,11 @@
 #include <stdlib.h>
 #include <string.h>
 
+#include <sys/socket.h>
+#include <unistd.h>
+
 #include "drivers/busload.h"
+#include "drivers/can_bus.h"
 #include "drivers/candump.h"
 #include "drivers/devices.h"
 #include "suites.h"
@@ -138,11 +142,55 @@ START_TEST(rt_path_allocates_nothing)
 }
 END_TEST
 
+START_TEST(bus_drain_send_allocate_nothing)
+{
+	/* socketpair stand-in for the CAN_RAW socket (see t_bus.c) */
+	int sp[2];
+	ck_assert_int_eq(socketpair(AF_UNIX, SOCK_DGRAM | SOCK_NONBLOCK, 0, sp), 0);
+	int one = 1;
+	setsockopt(sp[1], SOL_SOCKET, SO_TIMESTAMPNS, &one, sizeof one);
+	static cd_bus b;
+	cd_bus_config c;
+	memset(&c, 0, sizeof c);
+	strcpy(c.ifname, "stand0");
+	c.fd = true;
+	ck_assert_int_eq(cd_bus_init(&b, &c), 0);
+	b.sock = sp[1];
+	b.stats.state = CD_BUS_ERROR_ACTIVE;
+	uint8_t wire[72] = {0x30, 0x01, 0, 0, 32, 1};
+	cd_frame out[8], f;
+	memset(&f, 0, sizeof f);
+	f.id = 0x130;
+	f.len = 32;
+	f.flags = CD_FRAME_FD | CD_FRAME_BRS;
+	n_alloc = 0;
+	counting = 1;
+	long got = 0;
+	for (int t = 0; t < 500; t++) {
+		for (int k = 0; k < 4; k++)
+			if (send(sp[0], wire, sizeof wire, 0) != (ssize_t)sizeof wire)
+				break;
+		got += cd_bus_drain(&b, out, 8);
+		cd_bus_send(&b, &f);
+		uint8_t sink[72];
+		(void)!recv(sp[0], sink, sizeof sink, MSG_DONTWAIT);
+		cd_bus_sync_drops(&b);
+	}
+	counting = 0;
+	ck_assert_int_eq(n_alloc, 0);
+	ck_assert_int_eq(got, 2000);
+	ck_assert_uint_eq(b.stats.tx_frames, 500);
+	close(sp[0]);
+	cd_bus_close(&b);
+}
+END_TEST
+
 Suite *suite_rt(void)
 {
 	Suite *s = suite_create("rt");
 	TCase *tc = tcase_create("no-alloc");
 	tcase_add_test(tc, rt_path_allocates_nothing);
+	tcase_add_test(tc, bus_drain_send_allocate_nothing);
 	suite_add_tcase(s, tc);
 	return s;
 }
