@@ -613,7 +613,16 @@ void cdd_loop_tick(cdd_loop *L, int64_t t_ns, int64_t mono_ns)
 	rec->state = L->health.state;
 	rec->has_transition = (uint8_t)ho.transition;
 	rec->tr = ho.tr;
-	rec->contacts_changed = 0;
+	/* Contacts of suppressed segments are not reported (their wrench relies on
+	 * a stale sensor); the set's changes are events for the publisher. */
+	uint32_t active = 0;
+	if (rec->stepped)
+		for (int s = 0; s < L->out.contacts.nsegments && s < 32; s++)
+			if ((L->out.contacts.contact[s].flags & CD_CONTACT_ACTIVE) && !(supp & (1u << s)))
+				active |= 1u << s;
+	rec->contacts_active = active;
+	rec->contacts_changed = active != L->prev_contacts_sig;
+	L->prev_contacts_sig = active;
 	memcpy(rec->joint_valid, L->health.joint_valid, sizeof rec->joint_valid);
 	memcpy(rec->sensor_valid, L->health.sensor_valid, sizeof rec->sensor_valid);
 	rec->suppressed = supp;

@@ -42,6 +42,7 @@ typedef struct {
 	uint8_t stepped;        /* the observer ran at this tick */
 	uint8_t has_transition;
 	uint8_t contacts_changed; /* set of active contacts differs from the previous tick */
+	uint32_t contacts_active; /* bit s: segment s has an active, unsuppressed contact */
 	cdd_transition tr;
 	uint8_t joint_valid[CD_MAX_JOINTS];
 	uint8_t sensor_valid[CD_MAX_SENSORS];

@@ -9,6 +9,7 @@
 
 #include "lcmtypes/contactd_ack_t.h"
 #include "lcmtypes/contactd_command_t.h"
+#include "lcmtypes/contactd_contact_t.h"
 #include "lcmtypes/contactd_contacts_t.h"
 #include "lcmtypes/contactd_residual_t.h"
 #include "lcmtypes/contactd_status_t.h"
@@ -199,6 +200,110 @@ static void publish_residual(cdd_pub *P, const cdd_record *r)
 		fputs(",\"w\":", f);
 		jarr(f, ms[s], 6);
 		fprintf(f, ",\"age_us\":%" PRId64 ",\"valid\":%s}", age[s], sv[s] ? "true" : "false");
+	}
+	fputs("]}\n", f);
+}
+
+/* core/contact.h flags -> contact_t.FLAG_* (the LCM values are the project's
+ * stable interface; the core's bit layout may change). */
+static int32_t lcm_flags(uint32_t f, bool is_new)
+{
+	static const struct { uint32_t core; int32_t lcm; } map[] = {
+		{ CD_CONTACT_LOCALIZED, CONTACTD_CONTACT_T_FLAG_LOCALIZED },
+		{ CD_CONTACT_NOT_PURE_FORCE, CONTACTD_CONTACT_T_FLAG_NOT_PURE_FORCE },
+		{ CD_CONTACT_LINE_MISSES, CONTACTD_CONTACT_T_FLAG_LINE_MISSES },
+		{ CD_CONTACT_JOINT_MISMATCH, CONTACTD_CONTACT_T_FLAG_LINK_MISMATCH },
+		{ CD_CONTACT_NO_FORCE, CONTACTD_CONTACT_T_FLAG_NO_FORCE },
+		{ CD_CONTACT_GRAZING, CONTACTD_CONTACT_T_FLAG_GRAZING },
+		{ CD_CONTACT_NO_GEOMETRY, CONTACTD_CONTACT_T_FLAG_NO_GEOMETRY },
+		{ CD_CONTACT_PARTIAL_WRENCH, CONTACTD_CONTACT_T_FLAG_PARTIAL_WRENCH },
+		{ CD_CONTACT_JOINT_CHECKED, CONTACTD_CONTACT_T_FLAG_JOINT_CHECKED },
+	};
+	int32_t out = is_new ? CONTACTD_CONTACT_T_FLAG_NEW : 0;
+	for (size_t i = 0; i < sizeof map / sizeof map[0]; i++)
+		if (f & map[i].core)
+			out |= map[i].lcm;
+	return out;
+}
+
+static const char *flag_names[] = { "localized", "not_pure_force", "line_misses", "link_mismatch",
+				    "new", "no_force", "grazing", "no_geometry", "partial_wrench",
+				    "joint_checked" };
+
+static void publish_contacts(cdd_pub *P, const cdd_record *r)
+{
+	const cdd_loop *L = P->L;
+	const cd_contacts *cs = &r->out.contacts;
+	contactd_contact_t c[CD_MAX_SEGMENTS];
+	char *supp[CD_MAX_SEGMENTS];
+	int n = 0, ns = 0;
+	for (int s = 0; s < L->nsensors; s++)
+		if (r->suppressed & (1u << s))
+			supp[ns++] = (char *)cd_model_segment_name(P->model, s);
+	for (int s = 0; s < cs->nsegments && s < CD_MAX_SEGMENTS; s++) {
+		if (!(r->contacts_active & (1u << s)))
+			continue;
+		const cd_contact *k = &cs->contact[s];
+		contactd_contact_t *o = &c[n++];
+		memset(o, 0, sizeof *o);
+		o->segment = (char *)cd_model_segment_name(P->model, s);
+		o->link = (char *)(k->link >= 0 ? cd_model_link_name(P->model, k->link) : "");
+		o->exit_link = (char *)(k->exit_link >= 0 ? cd_model_link_name(P->model, k->exit_link) : "");
+		/* The core counts its own steps; onset in the loop's tick numbering. */
+		o->onset_tick = r->tick - (int64_t)(cs->tick - k->since_tick);
+		o->flags = lcm_flags(k->flags, k->since_tick == cs->tick);
+		for (int i = 0; i < 3; i++) {
+			o->point_base[i] = k->point[i];
+			o->point_link[i] = k->point_link[i];
+			o->force_base[i] = k->wrench[i];
+			o->moment_base[i] = k->wrench[3 + i];
+			o->moment_unexplained[i] = k->moment_unexplained[i];
+			o->exit_point_base[i] = k->exit_point[i];
+		}
+		o->alpha = k->alpha;
+	}
+	contactd_contacts_t m;
+	m.utime = r->t_ns / 1000;
+	m.tick = r->tick;
+	m.state = r->state;
+	m.nsuppressed = ns;
+	m.suppressed = supp;
+	m.ncontacts = n;
+	m.contacts = c;
+	emit(P, P->cfg->lcm.ch_contacts, ENCODE(P, contactd_contacts_t, &m), m.utime);
+	P->contacts_sent++;
+
+	FILE *f = P->jsonl;
+	if (!f)
+		return;
+	fprintf(f, "{\"type\":\"contacts\",\"t\":%.6f,\"tick\":%" PRId64 ",\"state\":\"%s\",\"suppressed\":[",
+		secs(r->t_ns), r->tick, cdd_state_name(r->state));
+	for (int i = 0; i < ns; i++)
+		fprintf(f, "%s\"%s\"", i ? "," : "", supp[i]);
+	fputs("],\"contacts\":[", f);
+	for (int i = 0; i < n; i++) {
+		const contactd_contact_t *o = &c[i];
+		fprintf(f, "%s{\"segment\":\"%s\",\"link\":\"%s\",\"onset_tick\":%" PRId64 ",\"flags\":[",
+			i ? "," : "", o->segment, o->link, o->onset_tick);
+		int first = 1;
+		for (int b = 0; b < 10; b++)
+			if (o->flags & (1 << b)) {
+				fprintf(f, "%s\"%s\"", first ? "" : ",", flag_names[b]);
+				first = 0;
+			}
+		fputs("],\"point_base\":", f);
+		jarr(f, o->point_base, 3);
+		fputs(",\"point_link\":", f);
+		jarr(f, o->point_link, 3);
+		fputs(",\"force_base\":", f);
+		jarr(f, o->force_base, 3);
+		fputs(",\"moment_base\":", f);
+		jarr(f, o->moment_base, 3);
+		fputs(",\"moment_unexplained\":", f);
+		jarr(f, o->moment_unexplained, 3);
+		fputs(",\"alpha\":", f);
+		jnum(f, o->alpha);
+		fputc('}', f);
 	}
 	fputs("]}\n", f);
 }
@@ -468,6 +573,8 @@ int cdd_pub_consume(cdd_pub *P)
 			memcpy(&P->last, r, sizeof P->last), P->have_last = true, publish_transition(P, r);
 		if (r->stepped && r->tick % P->cfg->lcm.residual_decimation == 0)
 			publish_residual(P, r);
+		if (r->contacts_active || r->contacts_changed)
+			publish_contacts(P, r);
 		if (r->cmd_seq >= 0 && r->cmd_kind != CDD_CMD_SET_OFFSET)
 			answer(P, r->t_ns, r->cmd_seq, r->cmd_code == CDD_CMD_OK, cmd_reason(r->cmd_code));
 		if (r->cmd_seq == CDD_SEQ_AUTO && r->cmd_code != CDD_CMD_OK)

@@ -8,6 +8,11 @@
  *    "joints":{"names":[..],"r":[..],"q":[..],"qd":[..],"tau":[..],"valid":[..]},
  *    "sensors":[{"name":..,"r":[6],"r_base":[6],"w":[6],"age_us":N,"valid":B},..]}
  *   {"type":"status",...}  (the status_t fields)
+ *   {"type":"contacts","t":..,"tick":..,"state":..,"suppressed":[segment names],
+ *    "contacts":[{"segment":..,"link":..,"onset_tick":N,"flags":["localized",..],
+ *      "point_base":[3],"point_link":[3],"force_base":[3],"moment_base":[3],
+ *      "moment_unexplained":[3],"alpha":A},..]}   (every tick while a contact is
+ *    active, and at the tick the set changes: an empty list marks the release)
  *   {"type":"transition","t":..,"tick":..,"from":..,"to":..,"cause":".."}
  *   {"type":"ack",...}
  * r = [f; m] in the sensor frame, r_base in the base frame (moment about the base
@@ -41,7 +46,7 @@ typedef struct {
 	int64_t last_status_t_ns;
 	int64_t status_period_ns;
 	cdd_hist wake, compute;     /* from the records */
-	uint64_t records, residuals_sent, status_sent, publish_errors;
+	uint64_t records, residuals_sent, contacts_sent, status_sent, publish_errors;
 	uint64_t commands_received, commands_rejected;
 	char cause[256];
 	int64_t transitions;
