@@ -702,17 +702,22 @@ int cdd_config_default_path(const char *argv0, char *out, size_t len)
 		snprintf(out, len, "%s", env);
 		return access(out, R_OK) == 0 ? 0 : -ENOENT;
 	}
+	/* A build tree first (build/bin/contactd -> config/rig.yaml), then the
+	 * machine's own configuration, then the installed reference rig. */
 	char exe[PATH_MAX];
 	ssize_t n = readlink("/proc/self/exe", exe, sizeof exe - 1);
 	if (n <= 0 && argv0)
 		n = (ssize_t)snprintf(exe, sizeof exe, "%s", argv0);
 	if (n > 0) {
 		exe[n] = 0;
-		char *d = dirname(exe);            /* .../build/bin */
+		char *d = dirname(exe);
 		snprintf(out, len, "%s/../../config/rig.yaml", d);
 		if (access(out, R_OK) == 0)
 			return 0;
 	}
+	snprintf(out, len, "/etc/contactd/contactd.yaml");
+	if (access(out, R_OK) == 0)
+		return 0;
 	snprintf(out, len, "%s/share/contactd/rig.yaml", CONTACTD_PREFIX);
 	return access(out, R_OK) == 0 ? 0 : -ENOENT;
 }
