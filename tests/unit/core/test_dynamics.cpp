@@ -264,7 +264,7 @@ START_TEST(t_base_sensor_weight_at_rest)
 END_TEST
 
 /* The other joint and sensor kinds on a variant of the rig: prismatic
- * (fingers actuated), a locked revolute joint (joint 7 at 0.3 rad), a
+ * (fingers actuated), continuous (joint 2), a locked revolute joint (joint 7 at 0.3 rad), a
  * revolute axis that is not z and not unit length in the URDF, and a 1-axis
  * torque sensor (ui_ft about [0, 1, 1]); all against the naive model. */
 START_TEST(t_variant_joint_kinds)
@@ -282,6 +282,10 @@ START_TEST(t_variant_joint_kinds)
     size_t ax = urdf.find("<axis xyz=\"0 0 1\"/>", j1);
     ck_assert(j1 != std::string::npos && ax != std::string::npos);
     urdf.replace(ax, strlen("<axis xyz=\"0 0 1\"/>"), "<axis xyz=\"0.6 -0.8 1.7320508075688772\"/>");
+    size_t j2 = urdf.find("<joint name=\"panda_joint2\" type=\"revolute\">");
+    ck_assert(j2 != std::string::npos);
+    urdf.replace(j2, strlen("<joint name=\"panda_joint2\" type=\"revolute\">"),
+                 "<joint name=\"panda_joint2\" type=\"continuous\">");
     auto rep = [&](const std::string &from, const std::string &to) {
         size_t a = yaml.find(from);
         ck_assert_msg(a != std::string::npos, "%s", from.c_str());
@@ -338,7 +342,7 @@ START_TEST(t_variant_joint_kinds)
             wn = std::max(wn, std::fabs(nbv[i] - nr[i]));
         }
     }
-    printf("variant (prismatic, locked revolute, skew axis, torque1): |dM| %.2e |dp| %.2e |dn| %.2e\n", wM, wp, wn);
+    printf("variant (prismatic, continuous, locked revolute, skew axis, torque1): |dM| %.2e |dp| %.2e |dn| %.2e\n", wM, wp, wn);
     ck_assert_msg(wM < 1e-12 && wp < 1e-12 && wn < 1e-6, "M %g p %g n %g", wM, wp, wn);
     cd_ws_free(ws);
     cd_model_free(m);
