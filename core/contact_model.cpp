@@ -82,3 +82,34 @@ extern "C" int cd_localize(const cd_model *m, cd_ws *ws, const double *q, int se
     out->last_joint = out->expected_joint = -1;
     return 0;
 }
+
+extern "C" int cd_ws_set_contact_thresholds(cd_ws *ws, int segment, double force_on, double force_off,
+                                            double moment_on, double moment_off)
+{
+    if (!ws || segment < 0 || segment >= ws->m->contact_model.nsegments)
+        return CD_EINVAL;
+    const double v[4] = {force_on, force_off, moment_on, moment_off};
+    for (double x : v)
+        if (!std::isfinite(x))
+            return CD_EINVAL;
+    if (!(force_on > force_off && force_off >= 0 && moment_on > moment_off && moment_off >= 0))
+        return CD_EINVAL;
+    cd_segment_contact_cfg &c = ws->contact.cfg[segment];
+    c.force_on = force_on;
+    c.force_off = force_off;
+    c.moment_on = moment_on;
+    c.moment_off = moment_off;
+    return 0;
+}
+
+extern "C" int cd_ws_contact_thresholds(const cd_ws *ws, int segment, double t[4])
+{
+    if (!ws || !t || segment < 0 || segment >= ws->m->contact_model.nsegments)
+        return CD_EINVAL;
+    const cd_segment_contact_cfg &c = ws->contact.cfg[segment];
+    t[0] = c.force_on;
+    t[1] = c.force_off;
+    t[2] = c.moment_on;
+    t[3] = c.moment_off;
+    return 0;
+}

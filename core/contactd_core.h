@@ -208,6 +208,20 @@ int cd_step(const cd_model *m, cd_ws *ws, const cd_input *in, cd_output *out);
 int cd_localize(const cd_model *m, cd_ws *ws, const double *q, int segment, const double wrench[6],
                 cd_contact *out);
 
+/*
+ * Change segment `segment`'s detection thresholds for this workspace (the
+ * `contact:` configuration's until then): force in N, moments in N·m about
+ * the segment's sensor origin; each finite with on > off >= 0. The detection
+ * state (active or not, counters) is kept; the new levels apply from the next
+ * cd_step. Call from the thread that runs cd_step (plain stores, RT-safe).
+ * Returns 0, or CD_EINVAL (NULL ws, segment out of range, bad values: nothing
+ * changed). cd_ws_contact_thresholds reads them back into t[4] in the same
+ * order.
+ */
+int cd_ws_set_contact_thresholds(cd_ws *ws, int segment, double force_on, double force_off, double moment_on,
+                                 double moment_off);
+int cd_ws_contact_thresholds(const cd_ws *ws, int segment, double t[4]);
+
 /* Pose of link l (0 <= l < cd_model_link_count) in the base frame from the
  * last forward kinematics run on ws (cd_step, or an inspection function
  * below); identity/zero before the first.

@@ -176,6 +176,13 @@ int build(const Desc &d, const cd_contact_config &cfg, Model *out, char *err, si
     return 0;
 }
 
+void init(State *s, const Model &m)
+{
+    for (int k = 0; k < CD_CONTACT_MAX_SEGMENTS; k++)
+        s->cfg[k] = m.cfg.seg[k];
+    reset(s);
+}
+
 void reset(State *s)
 {
     for (auto &g : s->seg)
@@ -360,7 +367,7 @@ void step(const Model &m, State *st, const double (*r_sensor_base)[6], const dou
         const double fn = Vec3(wseg[s][0], wseg[s][1], wseg[s][2]).norm();
         const double mn = iso::moment_about(wseg[s], ps).norm();
         cd_contact_event ev;
-        if (det::update(m.cfg.seg[s], &st->seg[s], s, fn, mn, st->tick, &ev) &&
+        if (det::update(st->cfg[s], &st->seg[s], s, fn, mn, st->tick, &ev) &&
             out->nevents < CD_CONTACT_MAX_EVENTS)
             out->event[out->nevents++] = ev;
         c.flags = st->seg[s].active ? CD_CONTACT_ACTIVE : 0;

@@ -106,12 +106,20 @@ int build(const Desc &d, const cd_contact_config &cfg, Model *out, char *err, si
  * `contact:` configuration). */
 int build_from_model(const cd_model &m, Model *out, char *err, size_t errlen);
 
-/* Per-workspace state: detection per segment and the tick counter. */
+/* Per-workspace state: detection per segment, the tick counter, and the
+ * detection thresholds in force (the configuration's, until changed at run
+ * time through cd_ws_set_contact_thresholds). */
 struct State {
     det::SegmentState seg[CD_CONTACT_MAX_SEGMENTS];
     uint64_t tick;
+    cd_segment_contact_cfg cfg[CD_CONTACT_MAX_SEGMENTS];
 };
 
+/* Start a workspace's state: thresholds from the model's configuration,
+ * detection reset. */
+void init(State *s, const Model &m);
+
+/* Detection and the tick restart; thresholds are kept. */
 void reset(State *s);
 
 /*
@@ -142,7 +150,8 @@ void joint_check(const Model &m, const PoseSource &nodes, const double *r, cd_co
 
 /*
  * One tick: segment wrenches from the sensor residuals (nsegments × [f; m
- * about the base origin], base frame), detection with events, localization
+ * about the base origin], base frame), detection with events (thresholds
+ * from st->cfg), localization
  * of active segments, the joint check. Fills *out completely; increments
  * the tick. Real-time safe.
  */

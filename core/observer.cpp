@@ -33,7 +33,7 @@ extern "C" cd_ws *cd_ws_new(const cd_model *m)
     ws->x.setZero(m->n);
     ws->initialised = false;
     ws->have_pose = false;
-    cd::loc::reset(&ws->contact);
+    cd::loc::init(&ws->contact, m->contact_model);
     return ws;
 }
 

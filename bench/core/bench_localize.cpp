@@ -207,7 +207,7 @@ int main(int argc, char **argv)
     for (int e = 0; e < 2; e++) {
         const cd::loc::Model &lm = e ? ccd_model : r.lm;
         cd::loc::State st;
-        cd::loc::reset(&st);
+        cd::loc::init(&st, lm);
         cd_contacts out;
         for (int t = 0; t < 100; t++)
             cd::loc::step(lm, &st, res, tau, r.nodes(), &out);

@@ -143,7 +143,7 @@ START_TEST(test_step_on_rig)
     Vec3 sensor = r.nodes()[r.lm.seg_node[ee]].p;
     double res[CD_MAX_SENSORS][6] = {}, tau[CD_MAX_JOINTS] = {};
     cd::loc::State st;
-    cd::loc::reset(&st);
+    cd::loc::init(&st, r.lm);
     cd_contacts out;
 
     /* A force just below force_on at the hand, through the sensor origin
@@ -202,6 +202,59 @@ START_TEST(test_step_on_rig)
 }
 END_TEST
 
+
+/* Thresholds changed at run time through the workspace: validated, read
+ * back, used by the next step, kept across an observer reset. */
+START_TEST(test_runtime_thresholds)
+{
+    Rig r;
+    ck_assert_msg(r.load(), "%s", r.err);
+    int ee = r.segment_index("ee_ft");
+    double t[4];
+    ck_assert_int_eq(cd_ws_contact_thresholds(r.ws, ee, t), 0);
+    const cd_segment_contact_cfg &c0 = r.lm.cfg.seg[ee];
+    ck_assert(t[0] == c0.force_on && t[1] == c0.force_off && t[2] == c0.moment_on && t[3] == c0.moment_off);
+    /* Refused: off above on, equal, negative, NaN, bad segment; nothing changes. */
+    ck_assert_int_eq(cd_ws_set_contact_thresholds(r.ws, ee, 5, 6, 2, 1), CD_EINVAL);
+    ck_assert_int_eq(cd_ws_set_contact_thresholds(r.ws, ee, 5, 5, 2, 1), CD_EINVAL);
+    ck_assert_int_eq(cd_ws_set_contact_thresholds(r.ws, ee, 5, -1, 2, 1), CD_EINVAL);
+    ck_assert_int_eq(cd_ws_set_contact_thresholds(r.ws, ee, 5, 3, NAN, 1), CD_EINVAL);
+    ck_assert_int_eq(cd_ws_set_contact_thresholds(r.ws, 9, 5, 3, 2, 1), CD_EINVAL);
+    ck_assert_int_eq(cd_ws_set_contact_thresholds(nullptr, ee, 5, 3, 2, 1), CD_EINVAL);
+    ck_assert_int_eq(cd_ws_contact_thresholds(r.ws, ee, t), 0);
+    ck_assert(t[0] == c0.force_on);
+    /* A force the configuration ignores (below force_on) detects once the
+     * level is lowered below it. */
+    double f = 0.8 * c0.force_on;
+    ck_assert_int_eq(cd_ws_set_contact_thresholds(r.ws, ee, 0.5 * c0.force_on, 0.3 * c0.force_on, 50, 40), 0);
+    ck_assert_int_eq(cd_ws_contact_thresholds(r.ws, ee, t), 0);
+    ck_assert(t[0] == 0.5 * c0.force_on && t[1] == 0.3 * c0.force_on && t[2] == 50 && t[3] == 40);
+    r.pose(kQ[0]);
+    Vec3 sensor = r.nodes()[r.lm.seg_node[ee]].p;
+    double w[6], res[CD_MAX_SENSORS][6] = {}, tau[CD_MAX_JOINTS] = {};
+    point_wrench(sensor, Vec3(0, 0, -f), w);
+    int base = r.segment_index("base_ft");
+    for (int i = 0; i < 6; i++)
+        res[ee][i] = res[base][i] = w[i];
+    cd_contacts out;
+    cd::loc::State &st = r.ws->contact; /* the state cd_step uses */
+    for (int k = 0; k < r.lm.cfg.seg[ee].on_ticks; k++)
+        cd::loc::step(r.lm, &st, res, tau, r.nodes(), &out);
+    ck_assert(out.contact[ee].flags & CD_CONTACT_ACTIVE);
+    /* With the configuration's levels the same force does nothing. */
+    cd::loc::State fresh;
+    cd::loc::init(&fresh, r.lm);
+    for (int k = 0; k < 100; k++)
+        cd::loc::step(r.lm, &fresh, res, tau, r.nodes(), &out);
+    ck_assert(!(out.contact[ee].flags & CD_CONTACT_ACTIVE));
+    /* An observer reset restarts detection but keeps the levels. */
+    cd_observer_reset(r.ws);
+    ck_assert(!r.ws->contact.seg[ee].active);
+    ck_assert_int_eq(cd_ws_contact_thresholds(r.ws, ee, t), 0);
+    ck_assert(t[0] == 0.5 * c0.force_on);
+}
+END_TEST
+
 extern "C" Suite *suite_detect(void)
 {
     Suite *s = suite_create("detect");
@@ -211,6 +264,7 @@ extern "C" Suite *suite_detect(void)
     tcase_add_test(tc, test_non_finite);
     tcase_add_test(tc, test_joint_thresholds);
     tcase_add_test(tc, test_step_on_rig);
+    tcase_add_test(tc, test_runtime_thresholds);
     suite_add_tcase(s, tc);
     return s;
 }

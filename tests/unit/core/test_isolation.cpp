@@ -198,7 +198,7 @@ START_TEST(test_three_contacts)
     sensor_residuals(r, cs, res);
     joint_residuals(r, q, cs, &tau[0]);
     cd::loc::State st;
-    cd::loc::reset(&st);
+    cd::loc::init(&st, r.lm);
     cd_contacts out;
     int on = 0;
     for (int s = 0; s < r.lm.nsegments; s++)
@@ -265,14 +265,14 @@ START_TEST(test_step_no_alloc)
     sensor_residuals(r, cs, res);
     joint_residuals(r, kQ[0], cs, tau);
     cd::loc::State st;
-    cd::loc::reset(&st);
+    cd::loc::init(&st, r.lm);
     cd_contacts out;
     /* The libccd engine too: force it on a copy of the model. */
     cd::loc::Model ccd_model = r.lm;
     for (auto &s : ccd_model.shapes)
         s.engine = cd::geom::Engine::Ccd;
     cd::loc::State st2;
-    cd::loc::reset(&st2);
+    cd::loc::init(&st2, ccd_model);
     cd_contacts out2;
     long before = cd_test_alloc_count();
     Eigen::internal::set_is_malloc_allowed(false);
