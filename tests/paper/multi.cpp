@@ -2,14 +2,20 @@
 // noise and model errors) run through contactd's core step, which isolates,
 // detects and localizes the contacts per segment; written beside the truth.
 //
-//   paper_multi SCENARIO RIG.yaml OUT.csv
+//   paper_multi SCENARIO RIG.yaml OUT.csv [EVENTS.jsonl]
 // CSV columns per sampled tick (every 8th): t, then for each segment s:
 // s_flags, s_link, s_px, s_py, s_pz (found, base frame), s_tx, s_ty, s_tz
 // (true contact point, NaN when the segment has none), s_f (found |f|),
-// s_ft (true |f|).
+// s_ft (true |f|), s_tlink, s_tname (true link and force name), s_ex, s_ey,
+// s_ez (the line's last exit point: where a pulling force would act). EVENTS.jsonl: every detection/release event the core
+// reported, {"tick","t","segment","kind":"detect"|"release","force"}, and
+// per tick where a segment's true force starts or stops, {"tick","t",
+// "segment","truth":"on"|"off"}, plus the first tick its true |f| reaches
+// the segment's force_on threshold ("truth":"threshold").
 #include <cmath>
 #include <cstdio>
 #include <string>
+#include <vector>
 
 #include "core/contactd_core.h"
 #include "tests/sim/sim.hpp"
@@ -17,8 +23,8 @@
 using namespace sim;
 
 int main(int argc, char** argv) {
-  if (argc != 4) {
-    fprintf(stderr, "usage: paper_multi SCENARIO RIG.yaml OUT.csv\n");
+  if (argc != 4 && argc != 5) {
+    fprintf(stderr, "usage: paper_multi SCENARIO RIG.yaml OUT.csv [EVENTS.jsonl]\n");
     return 2;
   }
   try {
@@ -41,11 +47,29 @@ int main(int argc, char** argv) {
       fprintf(stderr, "paper_multi: cannot write %s\n", argv[3]);
       return 1;
     }
+    FILE* ev = nullptr;
+    if (argc == 5 && !(ev = fopen(argv[4], "w"))) {
+      fprintf(stderr, "paper_multi: cannot write %s\n", argv[4]);
+      return 1;
+    }
+    std::vector<bool> true_on(ns, false), over(ns, false);
+    std::vector<double> force_on(ns, 10.0);  // the core's default unless the rig says otherwise
+    if (ev) {
+      YNode root = YNode::load(argv[2]);
+      if (const YNode* c = root.get("contact")) {
+        if (const YNode* d = c->get("defaults"))
+          if (const YNode* v = d->get("force_on")) force_on.assign(ns, v->num());
+        if (const YNode* sg = c->get("segments"))
+          for (int g = 0; g < ns; g++)
+            if (const YNode* b = sg->get(cd_model_segment_name(m, g)))
+              if (const YNode* v = b->get("force_on")) force_on[g] = v->num();
+      }
+    }
     fprintf(f, "t");
     for (int g = 0; g < ns; g++) {
       const char* nm = cd_model_segment_name(m, g);
-      fprintf(f, ",%s_flags,%s_link,%s_px,%s_py,%s_pz,%s_tx,%s_ty,%s_tz,%s_f,%s_ft", nm, nm, nm, nm, nm, nm, nm, nm,
-              nm, nm);
+      fprintf(f, ",%s_flags,%s_link,%s_px,%s_py,%s_pz,%s_tx,%s_ty,%s_tz,%s_f,%s_ft,%s_tlink,%s_tname,%s_ex,%s_ey,%s_ez",
+              nm, nm, nm, nm, nm, nm, nm, nm, nm, nm, nm, nm, nm, nm, nm);
     }
     fprintf(f, "\n");
     Tick t;
@@ -66,22 +90,51 @@ int main(int argc, char** argv) {
         fprintf(stderr, "paper_multi: cd_step at tick %ld: %s\n", k, cd_strerror(rc));
         return 1;
       }
+      if (ev) {
+        for (int e = 0; e < o.contacts.nevents; e++) {
+          const cd_contact_event& E = o.contacts.event[e];
+          fprintf(ev, "{\"tick\":%ld,\"t\":%.6f,\"segment\":\"%s\",\"kind\":\"%s\",\"force\":%.4f}\n", k, t.t,
+                  cd_model_segment_name(m, E.segment), E.kind == CD_CONTACT_EVENT_DETECT ? "detect" : "release",
+                  E.force_norm);
+        }
+        for (int g = 0; g < ns; g++) {
+          double ftrue = t.ext_segment_base[g].head<3>().norm();
+          bool on = false;
+          for (auto& tc : t.contacts) on |= tc.segment == g;
+          if (on != true_on[g])
+            fprintf(ev, "{\"tick\":%ld,\"t\":%.6f,\"segment\":\"%s\",\"truth\":\"%s\"}\n", k, t.t,
+                    cd_model_segment_name(m, g), on ? "on" : "off");
+          if (on && !over[g] && ftrue >= force_on[g])
+            fprintf(ev, "{\"tick\":%ld,\"t\":%.6f,\"segment\":\"%s\",\"truth\":\"threshold\",\"force_on\":%g}\n",
+                    k, t.t, cd_model_segment_name(m, g), force_on[g]);
+          over[g] = on && (over[g] || ftrue >= force_on[g]);
+          true_on[g] = on;
+        }
+      }
       if (k % 8) continue;
       fprintf(f, "%.6f", t.t);
       for (int g = 0; g < ns; g++) {
         const cd_contact& c = o.contacts.contact[g];
         Vec3 tp = Vec3::Constant(NAN);
+        std::string tlink, tname;
         for (auto& tc : t.contacts)
-          if (tc.segment == g) tp = tc.point_base;  // one true contact per segment in these scenarios
+          if (tc.segment == g) {  // one true contact per segment at a time in these scenarios
+            tp = tc.point_base;
+            tlink = sc.forces[tc.index].link;
+            tname = sc.forces[tc.index].name;
+          }
         bool loc = c.flags & CD_CONTACT_LOCALIZED;
-        fprintf(f, ",%u,%s,%.6f,%.6f,%.6f,%.6f,%.6f,%.6f,%.4f,%.4f", c.flags,
+        bool ex = loc && c.exit_link >= 0;
+        fprintf(f, ",%u,%s,%.6f,%.6f,%.6f,%.6f,%.6f,%.6f,%.4f,%.4f,%s,%s,%.6f,%.6f,%.6f", c.flags,
                 loc && c.link >= 0 ? cd_model_link_name(m, c.link) : "", loc ? c.point[0] : NAN,
                 loc ? c.point[1] : NAN, loc ? c.point[2] : NAN, tp[0], tp[1], tp[2], c.force_norm,
-                t.ext_segment_base[g].head<3>().norm());
+                t.ext_segment_base[g].head<3>().norm(), tlink.c_str(), tname.c_str(), ex ? c.exit_point[0] : NAN,
+                ex ? c.exit_point[1] : NAN, ex ? c.exit_point[2] : NAN);
       }
       fprintf(f, "\n");
     }
     fclose(f);
+    if (ev) fclose(ev);
     cd_ws_free(ws);
     cd_model_free(m);
   } catch (const std::exception& e) {

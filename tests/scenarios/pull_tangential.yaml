@@ -16,12 +16,12 @@ forces:
   - name: pull_link3
     link: panda_link3
     point: [-0.09, 0.0, -0.15]
-    force: [-15.0, 0.0, 0.0]       # along the outward normal (-x): pulling
+    force: [-30.0, 0.0, 0.0]       # along the outward normal (-x): pulling
     frame: link
     profile: {type: ramp, t0: 0.3, t1: 0.5, t2: 1.0}
   - name: tangential_link4
     link: panda_link4
     point: [0.063640, -0.063640, 0.0]   # cylinder side, normal (0.707, -0.707, 0)
-    force: [0.0, 0.0, 12.0]        # along the cylinder axis: tangential
+    force: [0.0, 0.0, 25.0]        # along the cylinder axis: tangential
     frame: link
     profile: {type: ramp, t0: 1.4, t1: 1.6, t2: 2.1}

@@ -55,6 +55,7 @@ paper: $(BIN)/paper_fig4 $(BIN)/paper_multi $(BIN)/contactd-sim $(BIN)/contactd
 	python3 tests/paper/multi_contact.py $(BUILD)/scenarios/multi_contact $(PAPER)/multi_contact_contactd.jsonl \
 	  $(PAPER)/multi_contact_contactd.lcm $(PAPER) $(PAPER)/multi_contact_core.csv
 	python3 tests/paper/accuracy.py $(PAPER)
+	python3 tests/paper/contacts.py $(PAPER)
 
 # Replay pacing benchmark (a script: needs the simulator and the replayer).
 BENCHES += tests/sim/bench_replay.sh
