@@ -203,6 +203,39 @@ START_TEST(config_checks)
 }
 END_TEST
 
+/* A bus that cannot open (no CAN in this kernel, or no such interface) is
+ * DOWN, and cd_bus_service retries with doubling back-off up to the cap. */
+START_TEST(reopen_backoff)
+{
+	cd_bus b;
+	cd_bus_config c;
+	memset(&c, 0, sizeof c);
+	strcpy(c.ifname, "cdnosuch0");
+	c.backoff_min_ns = 1000000;
+	c.backoff_max_ns = 8000000;
+	ck_assert_int_eq(cd_bus_init(&b, &c), 0);
+	int rc = cd_bus_open(&b);
+	ck_assert_msg(rc == -EAFNOSUPPORT || rc == -ENODEV, "open returned %d", rc);
+	ck_assert_int_eq(cd_bus_get_state(&b), CD_BUS_DOWN);
+	int64_t t = b.next_try_ns;
+	ck_assert_int_eq(cd_bus_service(&b, t - 1), 0); /* not yet */
+	ck_assert_uint_eq(b.stats.reopen_attempts, 0);
+	const int64_t want_gap[6] = {2000000, 4000000, 8000000, 8000000, 8000000, 8000000};
+	for (int k = 0; k < 6; k++) {
+		ck_assert_int_eq(cd_bus_service(&b, t), rc);
+		ck_assert_uint_eq(b.stats.reopen_attempts, (unsigned)k + 1);
+		ck_assert(b.next_try_ns - t == want_gap[k]);
+		ck_assert_int_eq(cd_bus_service(&b, b.next_try_ns - 1), 0);
+		t = b.next_try_ns;
+	}
+	ck_assert_int_eq(b.stats.last_errno, -rc);
+	cd_frame f;
+	memset(&f, 0, sizeof f);
+	ck_assert_int_eq(cd_bus_send(&b, &f), -ENOTCONN);
+	ck_assert_int_eq(cd_bus_drain(&b, &f, 1), 0);
+}
+END_TEST
+
 Suite *suite_bus(void)
 {
 	Suite *s = suite_create("bus");
@@ -215,6 +248,7 @@ Suite *suite_bus(void)
 	suite_add_tcase(s, tc);
 	TCase *tc2 = tcase_create("config");
 	tcase_add_test(tc2, config_checks);
+	tcase_add_test(tc2, reopen_backoff);
 	suite_add_tcase(s, tc2);
 	return s;
 }
