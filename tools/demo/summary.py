@@ -9,10 +9,13 @@ contactd declared on the same segment while the true force was on, and
 reports: the link found (and whether it is the true one), the point error
 (|found - true| in the base frame at the same tick; median, 90th percentile
 and max over the localized messages, mm), and the detection delay in ticks,
-counted from the tick where the true |f| first reached the segment's
-detection threshold (contact.segments.<seg>.force_on, else
-contact.defaults.force_on, else the core's 10 N default) and from the tick
-the force began. Episodes no true contact explains are false positives.
+counted from the first tick at which the true external wrench on the segment
+exceeded the detector's thresholds -- |f| > force_on or |m| > moment_on, the
+moment taken about the segment's sensor origin, as the core's detector does
+(contact.segments.<seg>, else contact.defaults, else the core's defaults 10 N
+and 3 N m) -- and from the tick the force began. Truth rows without the
+segment wrenches fall back to |f| of the contact against force_on. Episodes no
+true contact explains are false positives.
 
 Ticks: contactd's tick k_daemon maps to the simulator's tick k = k_daemon +
 OFFSET. Offline (contactd --replay) the daemon's tick 0 is the log's first
@@ -35,21 +38,51 @@ from contactd import contacts_t, status_t  # noqa: E402
 
 
 def thresholds(config):
+    """Per-segment (force_on, moment_on), the defaults, channel names, and what
+    the moment reference needs: the URDF and each sensor's joint."""
     on = {}
-    default = 10.0
+    default = (10.0, 3.0)
     names = {"status": "CONTACTD_STATUS", "contacts": "CONTACTD_CONTACTS"}
+    urdf, sensor_joint = None, {}
     if config and os.path.exists(config):
         import yaml
         with open(config) as fh:
             doc = yaml.safe_load(fh) or {}
         c = doc.get("contact") or {}
-        default = float((c.get("defaults") or {}).get("force_on", default))
+        d = c.get("defaults") or {}
+        default = (float(d.get("force_on", default[0])), float(d.get("moment_on", default[1])))
         for seg, v in (c.get("segments") or {}).items():
-            if isinstance(v, dict) and "force_on" in v:
-                on[seg] = float(v["force_on"])
+            if isinstance(v, dict):
+                on[seg] = (float(v.get("force_on", default[0])), float(v.get("moment_on", default[1])))
         ch = (doc.get("lcm") or {}).get("channels") or {}
         names = {k: ch.get(k, v) for k, v in names.items()}
-    return on, default, names
+        model = doc.get("model") or {}
+        u = model.get("urdf")
+        if u:
+            urdf = u if os.path.isabs(u) else os.path.join(os.path.dirname(os.path.abspath(config)), u)
+        for sdef in model.get("sensors") or []:
+            if isinstance(sdef, dict) and "name" in sdef and "joint" in sdef:
+                sensor_joint[sdef["name"]] = sdef["joint"]
+    return on, default, names, urdf, sensor_joint
+
+
+class SensorOrigins:
+    """Base-frame origin of a sensor's frame (its fixed joint's child link) at q."""
+
+    def __init__(self, urdf, sensor_joint, joint_names):
+        sys.path.insert(0, os.path.join(REPO, "tools", "plots"))
+        import contactd_plots as cp
+        self.cp = cp
+        self.model = cp.urdf_joints(urdf)
+        child = {j[0]: j[3] for j in self.model[0]}
+        self.link = {s: child.get(j) for s, j in sensor_joint.items()}
+        self.joint_names = joint_names
+
+    def at(self, sensor, q):
+        if self.link.get(sensor) is None:
+            return None
+        origins, _ = self.cp.link_origins(self.model, dict(zip(self.joint_names, q)))
+        return origins.get(self.link[sensor])
 
 
 def running_tick(path, channel="CONTACTD_STATUS"):
@@ -64,6 +97,10 @@ def running_tick(path, channel="CONTACTD_STATUS"):
                 break
     log.close()
     return t
+
+
+# contact_t flags worth a note in the table (raised at least once in the episode)
+FLAG_NOTES = [(2, "not_pure_force"), (4, "line_misses"), (8, "link_mismatch"), (64, "grazing")]
 
 
 def live_health(path, timing, channel):
@@ -129,18 +166,41 @@ def main():
     ap.add_argument("--timing", help="contactd-replay's --json report: judge the live run's health")
     a = ap.parse_args()
 
-    on, on_default, ch = thresholds(a.config)
+    on, on_default, ch, urdf, sensor_joint = thresholds(a.config)
     with open(os.path.join(a.scenario, "meta.json")) as fh:
         meta = json.load(fh)
     forces = {f["name"]: dict(f) for f in meta.get("forces", [])}
     truth = {}              # name -> {k: (point, |f|)}
+    rows_by_k = {}          # k -> (q, segment wrenches) of the ticks with a contact
     for line in open(os.path.join(a.scenario, "truth.jsonl")):
         if '"contacts":[{' not in line:
             continue
         row = json.loads(line)
+        if "segments" in row and "q" in row:
+            rows_by_k[row["k"]] = (row["q"], row["segments"])
         for c in row["contacts"]:
             f = math.sqrt(sum(x * x for x in c["force_base"]))
             truth.setdefault(c["name"], {})[row["k"]] = (c["point_base"], f)
+    origins = None
+    if rows_by_k and urdf and os.path.exists(urdf) and sensor_joint:
+        origins = SensorOrigins(urdf, sensor_joint, meta.get("joints", []))
+
+    def trips(seg, k, fmag, thr):
+        """Would the true wrench on seg at tick k trip the detector?"""
+        r = rows_by_k.get(k)
+        if r is None or seg not in r[1] or origins is None:
+            return fmag > thr[0]
+        w = r[1][seg]
+        fs = w[:3]
+        if math.sqrt(sum(x * x for x in fs)) > thr[0]:
+            return True
+        p = origins.at(seg, r[0])
+        if p is None:
+            return False
+        m = [w[3] - (p[1] * fs[2] - p[2] * fs[1]), w[4] - (p[2] * fs[0] - p[0] * fs[2]),
+             w[5] - (p[0] * fs[1] - p[1] * fs[0])]
+        return math.sqrt(sum(x * x for x in m)) > thr[1]
+
     for name, f in forces.items():
         ks = truth.get(name, {})
         thr = on.get(f["segment"], on_default)
@@ -148,8 +208,7 @@ def main():
         active = sorted(k for k, (_, m) in ks.items() if m > 0)
         f["k_start"] = active[0] if active else None
         f["k_end"] = active[-1] if active else None
-        above = [k for k in active if ks[k][1] >= thr]
-        f["k_threshold"] = above[0] if above else None
+        f["k_threshold"] = next((k for k in active if trips(f["segment"], k, ks[k][1], thr)), None)
         f["max_force"] = max((m for _, m in ks.values()), default=0.0)
 
     # contactd's episodes, keyed by (segment, onset tick)
@@ -163,8 +222,10 @@ def main():
         nmsg += 1
         for c in m.contacts:
             e = eps.setdefault((c.segment, c.onset_tick), {"segment": c.segment, "onset": c.onset_tick,
-                                                           "links": {}, "samples": [], "last": m.tick})
+                                                           "links": {}, "samples": [], "last": m.tick,
+                                                           "flags": 0})
             e["last"] = m.tick
+            e["flags"] |= c.flags
             e["links"][c.link] = e["links"].get(c.link, 0) + 1
             if c.flags & 1:
                 e["samples"].append((m.tick + a.offset, list(c.point_base)))
@@ -176,7 +237,8 @@ def main():
         cands = [e for key, e in sorted(eps.items(), key=lambda kv: kv[0][1])
                  if e["segment"] == f["segment"] and key not in used and f["k_start"] is not None
                  and f["k_start"] - 100 <= e["onset"] + a.offset <= f["k_end"]]
-        row = {"contact": name, "segment": f["segment"], "true_link": f["link"], "threshold_N": f["threshold"],
+        row = {"contact": name, "segment": f["segment"], "true_link": f["link"], "threshold_N": f["threshold"][0],
+               "threshold_Nm": f["threshold"][1], "k_threshold": f["k_threshold"], "k_start": f["k_start"],
                "true_max_force_N": f["max_force"], "found": bool(cands)}
         if cands:
             e = cands[0]
@@ -190,6 +252,7 @@ def main():
             k_on = e["onset"] + a.offset
             row.update({
                 "link": link, "link_ok": link == f["link"],
+                "flags": [n for b, n in FLAG_NOTES if e["flags"] & b],
                 "onset_tick_sim": k_on,
                 "delay_ticks_from_threshold": (k_on - f["k_threshold"]) if f["k_threshold"] is not None else None,
                 "delay_ticks_from_start": k_on - f["k_start"],
@@ -205,18 +268,19 @@ def main():
 
     title = f"contacts found against the truth{(' (' + a.label + ')') if a.label else ''}"
     print(title)
-    print("  %-11s %-8s %-12s %-12s %5s %9s %9s %9s %9s" % ("contact", "segment", "true link", "link found",
-                                                         "ok", "err mm", "p90 mm", "delay*", "delay**"))
+    print("  %-11s %-8s %-12s %-12s %5s %9s %9s %9s %9s  %s" % ("contact", "segment", "true link", "link found",
+                                                             "ok", "err mm", "p90 mm", "delay*", "delay**", "flags"))
     for r in rows:
         if not r["found"]:
             print("  %-11s %-8s %-12s %-12s %5s" % (r["contact"], r["segment"], r["true_link"], "NOT FOUND", "no"))
             continue
         f = lambda x, s="%.1f": ("-" if x is None else s % x)  # noqa: E731
-        print("  %-11s %-8s %-12s %-12s %5s %9s %9s %9s %9s" % (
+        print("  %-11s %-8s %-12s %-12s %5s %9s %9s %9s %9s  %s" % (
             r["contact"], r["segment"], r["true_link"], r["link"] or "-", "yes" if r["link_ok"] else "NO",
             f(r["point_error_mm_median"]), f(r["point_error_mm_p90"]),
-            f(r["delay_ticks_from_threshold"], "%d"), f(r["delay_ticks_from_start"], "%d")))
-    print("  * detection delay in ticks (125 us) from the true force reaching the segment's force_on")
+            f(r["delay_ticks_from_threshold"], "%d"), f(r["delay_ticks_from_start"], "%d"),
+            ",".join(r["flags"]) or "-"))
+    print("  * detection delay in ticks (125 us) from the true segment wrench exceeding force_on or moment_on")
     print("  ** from the true force's first tick; err = median point error over the localized ticks")
     print(f"  false positives: {len(false_pos)}" + ("" if not false_pos else " " + json.dumps(false_pos)))
     found = sum(r["found"] for r in rows)

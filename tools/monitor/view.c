@@ -79,15 +79,31 @@ const char *cdt_flag_names(int32_t flags, char *buf, size_t len)
 		{ CONTACTD_CONTACT_T_FLAG_LINE_MISSES, "line_misses" },
 		{ CONTACTD_CONTACT_T_FLAG_LINK_MISMATCH, "link_mismatch" },
 		{ CONTACTD_CONTACT_T_FLAG_NEW, "new" },
+		{ CONTACTD_CONTACT_T_FLAG_NO_FORCE, "no_force" },
+		{ CONTACTD_CONTACT_T_FLAG_GRAZING, "grazing" },
+		{ CONTACTD_CONTACT_T_FLAG_NO_GEOMETRY, "no_geometry" },
+		{ CONTACTD_CONTACT_T_FLAG_PARTIAL_WRENCH, "partial_wrench" },
+		{ CONTACTD_CONTACT_T_FLAG_JOINT_CHECKED, "joint_checked" },
 	};
 	size_t used = 0;
+	int32_t known = 0;
 	buf[0] = 0;
 	for (size_t i = 0; i < sizeof f / sizeof f[0]; i++) {
+		known |= f[i].bit;
 		if (!(flags & f[i].bit))
 			continue;
 		int n = snprintf(buf + used, len - used, "%s%s", used ? "," : "", f[i].name);
 		if (n < 0 || (size_t)n >= len - used)
-			break;
+			return buf;
+		used += (size_t)n;
+	}
+	/* bits contact_t does not define are shown, not hidden */
+	for (int b = 0; b < 31; b++) {
+		if (!(flags & ~known & (1 << b)))
+			continue;
+		int n = snprintf(buf + used, len - used, "%sbit%d", used ? "," : "", b);
+		if (n < 0 || (size_t)n >= len - used)
+			return buf;
 		used += (size_t)n;
 	}
 	return buf;
@@ -173,7 +189,7 @@ void cdt_view_text(FILE *out, const cdt_view *v, double now)
 			"|f| N", "force (base, N)", "since tick / flags");
 		for (int i = 0; i < c->ncontacts; i++) {
 			const contactd_contact_t *k = &c->contacts[i];
-			char flags[128], pt[64];
+			char flags[256], pt[64];
 			if (k->flags & CONTACTD_CONTACT_T_FLAG_LOCALIZED)
 				snprintf(pt, sizeof pt, "%8.1f %8.1f %8.1f", k->point_base[0] * 1e3,
 					 k->point_base[1] * 1e3, k->point_base[2] * 1e3);
@@ -402,7 +418,7 @@ static void json_contacts(FILE *out, const contactd_contacts_t *c)
 	fputc('[', out);
 	for (int i = 0; i < c->ncontacts; i++) {
 		const contactd_contact_t *k = &c->contacts[i];
-		char names[128];
+		char names[256];
 		int g = 1;
 		if (i)
 			fputc(',', out);
@@ -431,6 +447,8 @@ static void json_contacts(FILE *out, const contactd_contacts_t *c)
 		jdarr(out, &g, "moment_base", k->moment_base, 3);
 		jdarr(out, &g, "moment_unexplained", k->moment_unexplained, 3);
 		jd(out, &g, "alpha", k->alpha);
+		jdarr(out, &g, "exit_point_base", k->exit_point_base, 3);
+		js(out, &g, "exit_link", k->exit_link);
 		fputc('}', out);
 	}
 	fputc(']', out);

@@ -52,7 +52,8 @@ void cdt_view_json(FILE *out, const cdt_view *v, double now);
 /* JSON string literal of s (quotes, escapes) to out. */
 void cdt_json_string(FILE *out, const char *s);
 
-/* Names of contact_t flag bits, comma-separated, into buf ("" when none). */
+/* Names of contact_t flag bits, comma-separated, into buf ("" when none);
+ * bits contact_t does not define appear as "bitN". */
 const char *cdt_flag_names(int32_t flags, char *buf, size_t len);
 
 /* Name of a status_t.STATE_* value ("INIT", ..., "STATE_<n>" for others). */

@@ -127,8 +127,8 @@ def axis_angle(axis, a):
                      [z * x * v - y * s, z * y * v + x * s, c + z * z * v]])
 
 
-def urdf_link_origins(urdf, q_by_name):
-    """Base-frame origin of every link, and the (parent, child) pairs."""
+def urdf_joints(urdf):
+    """The URDF's joints: (name, type, parent, child, xyz, R0, axis), and its root links."""
     root = ET.parse(urdf).getroot()
     joints = []
     children = set()
@@ -141,8 +141,14 @@ def urdf_link_origins(urdf, q_by_name):
         joints.append((j.get("name"), j.get("type"), j.find("parent").get("link"), j.find("child").get("link"),
                        np.array(xyz), rpy_matrix(*rpy), axis))
         children.add(j.find("child").get("link"))
-    links = [ln.get("name") for ln in root.findall("link")]
-    roots = [ln for ln in links if ln not in children]
+    roots = [ln.get("name") for ln in root.findall("link") if ln.get("name") not in children]
+    return joints, roots
+
+
+def link_origins(model, q_by_name):
+    """Base-frame origin of every link at joint values q_by_name (others 0),
+    and the (parent, child) link pairs."""
+    joints, roots = model
     pose = {r: (np.eye(3), np.zeros(3)) for r in roots}
     pending = list(joints)
     while pending:
@@ -165,6 +171,10 @@ def urdf_link_origins(urdf, q_by_name):
         pending = rest
     edges = [(parent, child) for (_, _, parent, child, _, _, _) in joints if parent in pose and child in pose]
     return {k: v[1] for k, v in pose.items()}, edges
+
+
+def urdf_link_origins(urdf, q_by_name):
+    return link_origins(urdf_joints(urdf), q_by_name)
 
 
 # ---- figures ----

@@ -89,6 +89,8 @@ def contact(seg, link, point, force, flags=contact_t.FLAG_LOCALIZED, onset=0):
                      point[0] * force[1] - point[1] * force[0]]
     k.moment_unexplained = [1e-4, -2e-4, 3e-4]
     k.alpha = -0.0125
+    k.exit_point_base = [x + 0.05 for x in point]
+    k.exit_link = link + "_exit" if link else ""
     return k
 
 

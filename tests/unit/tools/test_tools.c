@@ -110,6 +110,7 @@ static void contact(int i, const char *seg, double fx, double fy, double fz)
 	memset(&kc[i], 0, sizeof kc[i]);
 	kc[i].segment = (char *)seg;
 	kc[i].link = (char *)"panda_link3";
+	kc[i].exit_link = (char *)"";
 	kc[i].force_base[0] = fx;
 	kc[i].force_base[1] = fy;
 	kc[i].force_base[2] = fz;
@@ -257,6 +258,11 @@ START_TEST(json_escapes_and_contacts)
 	ck_assert_msg(strstr(buf, "\"status\":null") != NULL, "%s", buf);
 	ck_assert_msg(strstr(buf, "\"age_s\":{\"status\":null,\"residual\":null,\"contacts\":0.5}") != NULL, "%s", buf);
 	ck_assert_int_eq(buf[strlen(buf) - 1], '\n');
+	char names[256];
+	ck_assert_str_eq(cdt_flag_names(CONTACTD_CONTACT_T_FLAG_LINK_MISMATCH | 512 | 1, names, sizeof names),
+			 "localized,link_mismatch,joint_checked");
+	ck_assert_str_eq(cdt_flag_names(1 | (1 << 12), names, sizeof names), "localized,bit12");
+	ck_assert_str_eq(cdt_flag_names(0, names, sizeof names), "");
 	ck_assert_ptr_eq(strchr(buf, '\n'), buf + strlen(buf) - 1);   /* one line */
 	free(buf);
 	buf = render(cdt_view_text, &v);
