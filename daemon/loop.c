@@ -413,6 +413,23 @@ static int moving(const cdd_loop *L, double max_qd)
 	return 0;
 }
 
+/* Segments whose wrench a bias of the target sensor(s) changes: their own and
+ * their parents' (which subtract the child's residual). A contact there may be
+ * the very bias the tare removes, so only contacts elsewhere, and the joint
+ * residuals (which no F/T bias touches), refuse a tare. */
+static uint32_t bias_affected(const cdd_loop *L, int target)
+{
+	uint32_t m = 0;
+	for (int s = 0; s < L->nsensors; s++)
+		if (target < 0 || target == s) {
+			m |= 1u << s;
+			int p = cd_model_sensor_parent(L->model, s);
+			if (p >= 0)
+				m |= 1u << p;
+		}
+	return m;
+}
+
 /* A joint residual above the limit means an external force somewhere: no tare. */
 static int joint_residual_high(const cdd_loop *L)
 {
@@ -446,7 +463,7 @@ static void apply_commands(cdd_loop *L, cdd_record *rec)
 			rec->cmd_code = CDD_CMD_ESTATE;
 		else if (moving(L, L->cfg->commands.tare_max_qd))
 			rec->cmd_code = CDD_CMD_EMOVING;
-		else if (L->prev_contacts_sig)
+		else if (L->prev_contacts_sig & ~bias_affected(L, c->sensor))
 			rec->cmd_code = CDD_CMD_ECONTACT;
 		else if (joint_residual_high(L))
 			rec->cmd_code = CDD_CMD_ERESIDUAL;

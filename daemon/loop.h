@@ -70,7 +70,8 @@ enum { CDD_CMD_RESET = 1, CDD_CMD_TARE = 2, CDD_CMD_SET_OFFSET = 3 };
 enum {
 	CDD_CMD_OK = 0,
 	CDD_CMD_EMOVING = 1,    /* refused: robot moving */
-	CDD_CMD_ECONTACT = 2,   /* refused: contact active */
+	CDD_CMD_ECONTACT = 2,   /* refused: contact active on a segment the tare's sensors
+	                           cannot explain (not theirs, not their parents') */
 	CDD_CMD_ESTATE = 3,     /* refused: not RUNNING */
 	CDD_CMD_EBUSY = 4,      /* refused: a tare is already running */
 	CDD_CMD_EINVAL = 5,     /* refused: bad target */

@@ -60,7 +60,7 @@ static int generate(const synth_opts *o, int (*emit)(void *, const cd_frame *, i
 				snprintf(nm, sizeof nm, "J%d_POS", j);
 				rc |= set_sig(&db, m, vals, nm, synth_q0[j - 1]);
 				snprintf(nm, sizeof nm, "J%d_VEL", j);
-				rc |= set_sig(&db, m, vals, nm, 0);
+				rc |= set_sig(&db, m, vals, nm, o->qd);
 				snprintf(nm, sizeof nm, "J%d_TAU", j);
 				rc |= set_sig(&db, m, vals, nm, tau[j - 1]);
 			}

@@ -15,6 +15,7 @@ typedef struct {
 	int silent_from, silent_to;
 	int bad_frames;         /* also a wrong-length BASE_HUB frame every 1000 ticks */
 	int64_t t0_ns;          /* time of tick 0's frames (0: 1700000000 s + 100 us) */
+	double qd;              /* joint velocity written for every joint, rad/s */
 } synth_opts;
 
 extern const double synth_q0[7];
