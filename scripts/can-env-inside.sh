@@ -6,7 +6,9 @@ set -u
 repo=$1 dir=$2
 export CONTACTD_CANENV=$3
 cd "$repo" || { echo 1 > "$dir/status"; exit 1; }
-export PATH=/usr/local/sbin:/usr/local/bin:/usr/sbin:/usr/bin:/sbin:/bin:$PATH
+# shellcheck disable=SC1091
+. "$dir/env"
+export PATH=$PATH:/usr/local/sbin:/usr/local/bin:/usr/sbin:/usr/bin:/sbin:/bin
 export LCM_DEFAULT_URL='udpm://239.255.76.67:7667?ttl=0'
 export PYTHONPATH="$repo/build/gen/python${PYTHONPATH:+:$PYTHONPATH}"
 ip link set lo up multicast on

@@ -26,6 +26,11 @@ mkdir -p "$repo/build/canenv"
 dir=$(mktemp -d "$repo/build/canenv/run.XXXXXX")
 : > "$dir/log"
 printf '%q ' "$@" > "$dir/cmd"
+# The user-mode kernel's init starts with an empty environment: hand over the
+# caller's PATH, HOME and Python so tools resolve to the same programs inside.
+{ printf 'export PATH=%q\n' "$PATH"; printf 'export HOME=%q\n' "${HOME:-/root}"
+  [ -n "${PYTHON:-}" ] && printf 'export PYTHON=%q\n' "$PYTHON"
+  [ -n "${WERROR:-}" ] && printf 'export WERROR=%q\n' "$WERROR"; } > "$dir/env"
 
 host_has_vcan() {
   [ "$(id -u)" -eq 0 ] || return 1
