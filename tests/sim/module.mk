@@ -19,7 +19,8 @@ $(BIN)/contactd-replay: $(OBJ)/tests/sim/replay.c.o $(LIB)/libcontactd_drivers.a
 	@mkdir -p $(@D)
 	$(CC) $(LDFLAGS) -o $@ $^ $(LDLIBS)
 
-$(BIN)/test_sim: $(OBJ)/tests/sim/test_sim.cpp.o $(LIB)/libcontactd_sim.a $(LIB)/libcontactd_drivers.a
+# The runner also calls contactd-replay (dry run) and the cantools check.
+$(BIN)/test_sim: $(OBJ)/tests/sim/test_sim.cpp.o $(LIB)/libcontactd_sim.a $(LIB)/libcontactd_drivers.a | $(BIN)/contactd-replay
 	@mkdir -p $(@D)
 	$(CXX) $(LDFLAGS) -o $@ $< $(SIM_LDLIBS) $(call pkglibs,check) $(LDLIBS)
 

@@ -9,6 +9,8 @@
 #include <cmath>
 #include <cstdio>
 #include <fstream>
+#include <iterator>
+#include <sys/wait.h>
 #include <functional>
 #include <string>
 
@@ -570,6 +572,62 @@ START_TEST(scenario_contacts_on_surfaces) {
 }
 END_TEST
 
+// ---- replayer without CAN ---------------------------------------------------
+
+static std::string slurp(const std::string& p) {
+  std::ifstream f(p);
+  return std::string(std::istreambuf_iterator<char>(f), std::istreambuf_iterator<char>());
+}
+
+static long json_int(const std::string& js, const std::string& key) {
+  size_t p = js.find("\"" + key + "\":");
+  ck_assert_msg(p != std::string::npos, "no %s in %s", key.c_str(), js.c_str());
+  return std::stol(js.substr(p + key.size() + 3));
+}
+
+START_TEST(replayer_dry_run_and_errors) {
+  // The replayer's log handling on a host without CAN (--dry-run paces but
+  // opens nothing): frame and wake-up counts, interface mapping and skipping,
+  // loops, and a malformed line refused with its file and line.
+  std::string log =
+      "(1700000000.000000) vcan0 100##1" + std::string(64, '0') + "\n"
+      "(1700000000.000000) vcan1 110##1" + std::string(64, '1') + "\n"
+      "# a comment\n\n"
+      "(1700000000.000125) vcan0 100##1" + std::string(64, '2') + "\n"
+      "(1700000000.000125) vcan1 110##1" + std::string(64, '3') + "\n"
+      "(1700000000.000250) vcan0 123#DEADBEEF\n";
+  std::string lp = write_tmp("r.log", log), jp = tmpdir + "/r.json";
+  std::string bin = "build/bin/contactd-replay ";
+  int rc = system((bin + lp + " --dry-run --quiet --loops 3 --json " + jp).c_str());
+  ck_assert_int_eq(WEXITSTATUS(rc), 0);
+  std::string js = slurp(jp);
+  ck_assert_int_eq(json_int(js, "frames"), 15);
+  ck_assert_int_eq(json_int(js, "wakeups"), 9);
+  ck_assert_int_eq(json_int(js, "skipped"), 0);
+  ck_assert_int_eq(json_int(js, "sent"), 0);
+  rc = system((bin + lp + " vcan1=can7 --dry-run --quiet --json " + jp).c_str());
+  ck_assert_int_eq(WEXITSTATUS(rc), 0);
+  js = slurp(jp);
+  ck_assert_int_eq(json_int(js, "frames"), 2);
+  ck_assert_int_eq(json_int(js, "skipped"), 3);
+  ck_assert_msg(js.find("\"log\":\"vcan1\",\"iface\":\"can7\"") != std::string::npos, "%s", js.c_str());
+  std::string bad = write_tmp("bad.log", log + "(1700000000.000375) vcan0 100#XYZ\n");
+  std::string ep = tmpdir + "/err.txt";
+  rc = system((bin + bad + " --dry-run --quiet 2> " + ep).c_str());
+  ck_assert_int_eq(WEXITSTATUS(rc), 1);
+  std::string err = slurp(ep);
+  ck_assert_msg(err.find("bad.log:8:") != std::string::npos, "%s", err.c_str());
+  std::string back = write_tmp("back.log", "(1700000000.000125) vcan0 100#00\n(1700000000.000000) vcan0 100#01\n");
+  rc = system((bin + back + " --dry-run --quiet 2> " + ep).c_str());
+  ck_assert_int_eq(WEXITSTATUS(rc), 1);
+  err = slurp(ep);
+  ck_assert_msg(err.find("back.log:2:") != std::string::npos && err.find("backwards") != std::string::npos, "%s",
+                err.c_str());
+  rc = system((bin + lp + " --speed 0 2> " + ep).c_str());
+  ck_assert_int_eq(WEXITSTATUS(rc), 2);
+}
+END_TEST
+
 // ---- configuration errors --------------------------------------------------
 
 static std::string load_error(const std::string& text) {
@@ -615,6 +673,7 @@ int main() {
   tcase_add_test(tc, can_log_cantools);
   tcase_add_test(tc, sensor_models);
   tcase_add_test(tc, scenario_contacts_on_surfaces);
+  tcase_add_test(tc, replayer_dry_run_and_errors);
   suite_add_tcase(s, tc);
   SRunner* sr = srunner_create(s);
   srunner_run_all(sr, CK_NORMAL);
