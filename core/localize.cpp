@@ -314,12 +314,21 @@ void joint_check(const Model &m, const PoseSource &nodes, const double *r, cd_co
         c.last_joint = c.expected_joint = -1;
         c.flags &= ~(CD_CONTACT_JOINT_CHECKED | CD_CONTACT_JOINT_MISMATCH);
         known[s] = false;
-        if (!(c.flags & CD_CONTACT_ACTIVE))
-            continue;
+        const bool active = c.flags & CD_CONTACT_ACTIVE;
+        /* A segment whose links all hang on the same joints loads them by
+         * its wrench exactly, wherever the contact is, active or not (its
+         * sub-threshold wrench is removed too). Other segments: only an
+         * active, localized contact is known; an inactive one is below its
+         * thresholds and is left in the residual. */
         int link = (c.flags & CD_CONTACT_LOCALIZED) ? c.link : m.seg_uniform_link[s];
+        if (c.flags & CD_CONTACT_PARTIAL_WRENCH)
+            link = -1;
+        if (!active && !(c.flags & CD_CONTACT_LOCALIZED) && link >= 0 && m.seg_uniform_link[s] < 0)
+            link = -1;
         known[s] = link >= 0;
         if (!known[s]) {
-            all_known = false;
+            if (active)
+                all_known = false;
             continue;
         }
         joint_torques(m, nodes, link, c.wrench, pred[s]);

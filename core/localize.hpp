@@ -138,8 +138,9 @@ void localize(const Model &m, int seg, const double w[6], const PoseSource &node
 /*
  * Joint-residual check for every ACTIVE contact in *cs (r: n joint
  * residuals): for contact k, the residual left after removing the torques
- * the other active contacts explain (their segment wrench applied at their
- * link, or at the segment's uniform link when they have no point) gives the
+ * the other segments explain (an active contact's segment wrench applied at
+ * its link; a segment whose links all hang on the same joints — tool,
+ * handle — by its wrench at any of them, active or not) gives the
  * last significant joint; the contact's own predicted torques give the
  * expected one; they must agree. Joints are compared in model.joints order,
  * proximal to distal. A contact is not checked (JOINT_CHECKED clear) when

@@ -252,6 +252,53 @@ START_TEST(test_three_contacts)
 }
 END_TEST
 
+/* A tool-side wrench below its thresholds still loads the joints; the check
+ * of a structure contact removes it (the tool segment hangs on fixed joints)
+ * instead of reading it as a contradiction. */
+START_TEST(test_joint_check_subthreshold_tool)
+{
+    Rig r;
+    ck_assert_msg(r.load(), "%s", r.err);
+    const double *q = kQ[1];
+    r.pose(q);
+    std::mt19937 g(31);
+    int ee = r.segment_index("ee_ft");
+    Contact st_c = sample_contact(r, "panda_link2", 40, g);
+    Contact tool = sample_contact(r, "panda_hand", 0.9 * r.lm.cfg.seg[ee].force_off, g);
+    std::vector<Contact> cs = {st_c, tool};
+    double res[CD_MAX_SENSORS][6], tau[CD_MAX_JOINTS];
+    sensor_residuals(r, cs, res);
+    joint_residuals(r, q, cs, tau);
+    /* Precondition: the tool wrench is significant at a joint distal to
+     * everything the structure contact loads. */
+    double wt[6], pt[CD_MAX_JOINTS], ps[CD_MAX_JOINTS], ws[6];
+    point_wrench(contact_point(r, tool), tool.f, wt);
+    point_wrench(contact_point(r, st_c), st_c.f, ws);
+    cd::loc::joint_torques(r.lm, r.nodes(), tool.link, wt, pt);
+    cd::loc::joint_torques(r.lm, r.nodes(), st_c.link, ws, ps);
+    int n = cd_model_joint_count(r.m), exp_s = -1, last_t = -1;
+    for (int j = 0; j < n; j++) {
+        if (std::fabs(ps[j]) > r.lm.cfg.joint_threshold[j])
+            exp_s = j;
+        if (std::fabs(pt[j]) > r.lm.cfg.joint_threshold[j])
+            last_t = j;
+    }
+    ck_assert_msg(last_t > exp_s, "fixture: tool torques not significant beyond joint %d", exp_s);
+    cd::loc::State st;
+    cd::loc::init(&st, r.lm);
+    cd_contacts out;
+    for (int t = 0; t < 50; t++)
+        cd::loc::step(r.lm, &st, res, tau, r.nodes(), &out);
+    ck_assert(!(out.contact[ee].flags & CD_CONTACT_ACTIVE));
+    const cd_contact &o = out.contact[st_c.seg];
+    ck_assert(o.flags & CD_CONTACT_LOCALIZED);
+    ck_assert_int_eq(o.link, st_c.link);
+    ck_assert_msg((o.flags & CD_CONTACT_JOINT_CHECKED) && !(o.flags & CD_CONTACT_JOINT_MISMATCH),
+                  "flags 0x%x last %d expected %d", o.flags, o.last_joint, o.expected_joint);
+    ck_assert_int_eq(o.expected_joint, exp_s);
+}
+END_TEST
+
 /* The whole contact step with three contacts allocates nothing. */
 START_TEST(test_step_no_alloc)
 {
@@ -436,6 +483,7 @@ extern "C" Suite *suite_isolation(void)
     tcase_add_test(tc, test_sensor_to_base);
     tcase_add_test(tc, test_rig_tree);
     tcase_add_loop_test(tc, test_three_contacts, 0, 2);
+    tcase_add_test(tc, test_joint_check_subthreshold_tool);
     tcase_add_test(tc, test_step_no_alloc);
     tcase_add_test(tc, test_cd_step_end_to_end);
     tcase_add_test(tc, test_cd_localize_api);
