@@ -141,9 +141,11 @@ def start_daemon(d, notify=None, config=None):
 
 def stop_daemon(p, d):
     print("[%.1f s] stopping contactd" % (time.monotonic() - T0), flush=True)
+    t = time.monotonic()
     p.send_signal(signal.SIGTERM)
     try:
         rc = p.wait(timeout=15)
+        print("contactd stopped %.3f s after SIGTERM (bed timing)" % (time.monotonic() - t))
     except subprocess.TimeoutExpired:
         # Say where it hangs before killing it.
         subprocess.run(["gdb", "-p", str(p.pid), "-batch", "-ex", "thread apply all bt"],
@@ -284,6 +286,24 @@ def mode_live(d):
               "joint %d residual during contact %.3f vs truth tau_ext %.3f" % (j + 1, est, tau_true[j]))
     base_off = max(abs(r[4][0][k]) for r in off for k in range(3))
     print("free phase: max |base_ft force residual| %.3f N" % base_off)
+    # Contacts: the flange contact found, on the right link, at the true point,
+    # and released (an empty message) after it ends.
+    tc = tr_on[len(tr_on) // 2]["contacts"][0]
+    pts = [k.point_base for m in sub.contacts for k in m.contacts
+           if k.segment == tc["segment"] and k.link == tc["link"] and k.flags & 1]
+    check(len(pts) > 30, "contacts on %s / %s localized (%d messages)" % (tc["segment"], tc["link"], len(pts)))
+    others = [k.segment for m in sub.contacts for k in m.contacts if k.segment != tc["segment"]]
+    check(not others, "no contact on another segment (%d)" % len(others))
+    if pts:
+        med = [plateau([p[i] for p in pts]) for i in range(3)]
+        err = sum((med[i] - tc["point_base"][i]) ** 2 for i in range(3)) ** 0.5
+        check(err < 0.005, "contact point %.1f mm from the truth" % (err * 1e3))
+    seen_on = False
+    released = False
+    for m in sub.contacts:
+        seen_on = seen_on or m.ncontacts > 0
+        released = released or (seen_on and m.ncontacts == 0)
+    check(released, "an empty contacts message marks the release")
 
 
 def drop_window(src, dst, iface, t_from, t_to):
