@@ -5,9 +5,9 @@ step in process (paper_multi: the scenario's noise and model errors, no CAN
 encoding), and per segment it reports
 
   - detection delay in ticks from the contact's onset to the core's detect
-    event, and from the tick the true segment force reaches the segment's
-    force_on threshold (negative when the moment threshold fired first);
-    misses, and contacts whose force stays below force_on;
+    event, and from the tick the true segment wrench first crosses the
+    segment's force_on or moment_on threshold (about the sensor origin);
+    misses, and contacts that never cross a threshold;
   - release delay after the true contact ends;
   - false detections (a detect event on a segment without a true contact),
     per minute of scenario time;
@@ -126,7 +126,7 @@ def main():
             s = f"{seg}: {o['detected']}/{o['true_contacts']} detected"
             if o["delays_from_onset"]:
                 s += (f", delay {','.join(str(d) for d in o['delays_from_onset'])} ticks after onset"
-                      f" ({','.join(str(d) for d in o['delays_from_threshold'])} after force_on)")
+                      f" ({','.join(str(d) for d in o['delays_from_threshold'])} after the threshold)")
             if o["below_threshold"]:
                 s += f", {o['below_threshold']} below threshold"
             for nm, b in o.get("by_contact", {}).items():

@@ -10,8 +10,9 @@
 // s_ez (the line's last exit point: where a pulling force would act). EVENTS.jsonl: every detection/release event the core
 // reported, {"tick","t","segment","kind":"detect"|"release","force"}, and
 // per tick where a segment's true force starts or stops, {"tick","t",
-// "segment","truth":"on"|"off"}, plus the first tick its true |f| reaches
-// the segment's force_on threshold ("truth":"threshold").
+// "segment","truth":"on"|"off"}, plus the first tick its true force reaches
+// force_on or its moment about the sensor origin moment_on ("truth":
+// "threshold").
 #include <cmath>
 #include <cstdio>
 #include <string>
@@ -53,16 +54,23 @@ int main(int argc, char** argv) {
       return 1;
     }
     std::vector<bool> true_on(ns, false), over(ns, false);
-    std::vector<double> force_on(ns, 10.0);  // the core's default unless the rig says otherwise
+    // Detection thresholds as the rig's contact: section sets them (else the
+    // core's defaults): the true segment wrench crossing either is the
+    // earliest a detector could fire.
+    std::vector<double> force_on(ns, 10.0), moment_on(ns, 1e30);
     if (ev) {
       YNode root = YNode::load(argv[2]);
       if (const YNode* c = root.get("contact")) {
-        if (const YNode* d = c->get("defaults"))
+        if (const YNode* d = c->get("defaults")) {
           if (const YNode* v = d->get("force_on")) force_on.assign(ns, v->num());
+          if (const YNode* v = d->get("moment_on")) moment_on.assign(ns, v->num());
+        }
         if (const YNode* sg = c->get("segments"))
           for (int g = 0; g < ns; g++)
-            if (const YNode* b = sg->get(cd_model_segment_name(m, g)))
+            if (const YNode* b = sg->get(cd_model_segment_name(m, g))) {
               if (const YNode* v = b->get("force_on")) force_on[g] = v->num();
+              if (const YNode* v = b->get("moment_on")) moment_on[g] = v->num();
+            }
       }
     }
     fprintf(f, "t");
@@ -97,17 +105,25 @@ int main(int argc, char** argv) {
                   cd_model_segment_name(m, E.segment), E.kind == CD_CONTACT_EVENT_DETECT ? "detect" : "release",
                   E.force_norm);
         }
+        Kin kin;
+        s.plant().kinematics(t.q, t.qd, kin);
         for (int g = 0; g < ns; g++) {
           double ftrue = t.ext_segment_base[g].head<3>().norm();
+          const Vec3& ps = kin.pw[s.plant().sensors()[g].body];
+          Vec3 fb = t.ext_segment_base[g].head<3>();
+          double mtrue = (t.ext_segment_base[g].tail<3>() - ps.cross(fb)).norm();
+          bool cross = ftrue >= force_on[g] || mtrue >= moment_on[g];
           bool on = false;
           for (auto& tc : t.contacts) on |= tc.segment == g;
           if (on != true_on[g])
             fprintf(ev, "{\"tick\":%ld,\"t\":%.6f,\"segment\":\"%s\",\"truth\":\"%s\"}\n", k, t.t,
                     cd_model_segment_name(m, g), on ? "on" : "off");
-          if (on && !over[g] && ftrue >= force_on[g])
-            fprintf(ev, "{\"tick\":%ld,\"t\":%.6f,\"segment\":\"%s\",\"truth\":\"threshold\",\"force_on\":%g}\n",
-                    k, t.t, cd_model_segment_name(m, g), force_on[g]);
-          over[g] = on && (over[g] || ftrue >= force_on[g]);
+          if (on && !over[g] && cross)
+            fprintf(ev,
+                    "{\"tick\":%ld,\"t\":%.6f,\"segment\":\"%s\",\"truth\":\"threshold\",\"force\":%.4f,"
+                    "\"moment\":%.4f}\n",
+                    k, t.t, cd_model_segment_name(m, g), ftrue, mtrue);
+          over[g] = on && (over[g] || cross);
           true_on[g] = on;
         }
       }
