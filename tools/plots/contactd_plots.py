@@ -256,7 +256,7 @@ def plot_wrenches(res, t, out):
 
 
 def truth_series(truth, t0):
-    """[(t, link, point)] from the truth rows (see read_truth)."""
+    """[(t, link, point, |f|)] from the truth rows (see read_truth)."""
     pts = []
     for r in truth:
         if "t" in r:
@@ -268,7 +268,8 @@ def truth_series(truth, t0):
         for c in r.get("contacts", []):
             p = c.get("point_base", c.get("point"))
             if p is not None:
-                pts.append((tt, c.get("link", ""), p))
+                f = c.get("force_base")
+                pts.append((tt, c.get("link", ""), p, math.sqrt(sum(x * x for x in f)) if f else float("nan")))
     return pts
 
 
@@ -299,7 +300,8 @@ def plot_contacts_time(con, t0, segments, truth_pts, out):
         tt = [p[0] for p in truth_pts]
         TP = np.array([p[2] for p in truth_pts]) * 1e3
         for c in range(3):
-            axes[c].plot(tt, TP[:, c], "k.", ms=1, alpha=0.4, label="truth" if c == 0 else None)
+            axes[c].plot(tt, TP[:, c], ".", color="0.6", ms=1, zorder=0, label="truth" if c == 0 else None)
+        axes[3].plot(tt, [p[3] for p in truth_pts], ".", color="0.6", ms=1, zorder=0, label="truth")
     for c, lab in enumerate("xyz"):
         axes[c].set_ylabel(f"point {lab} (mm)")
         axes[c].grid(alpha=0.3)
@@ -361,7 +363,7 @@ def plot_contacts_robot(res, con, t0, eps, urdf, truth_pts, out):
             p = np.array(k.point_base)
             ax.quiver(p[0] + d[0], p[1] + d[1], p[2] + d[2], -d[0], -d[1], -d[2], color="k", lw=1)
     if truth_pts:
-        TP = np.array([p[2] for p in truth_pts])
+        TP = np.array([p[2] for p in truth_pts[:: max(1, len(truth_pts) // 200)]])
         ax.scatter(TP[:, 0], TP[:, 1], TP[:, 2], s=20, marker="x", color="k", label="truth")
     ax.set_xlabel("x (m)")
     ax.set_ylabel("y (m)")
