@@ -103,6 +103,24 @@ if s:
         check(abs(b["max_force"] - 40.0 * 300 / 300) < 1e-9 and abs(b["start_s"] - 0.5) < 1e-9 and
               abs(b["end_s"] - 0.799) < 1e-9, f"episode 2: up to 40 N, 0.5..0.799 s (got {b['max_force']})")
 
+# with the simulator's truth beside it (truth.jsonl rows as contactd-sim writes them)
+truth = os.path.join(tmp, "truth.jsonl")
+with open(truth, "w") as fh:
+    for i in range(0, N * 8, 8):
+        row = {"k": i, "t": i * 125e-6, "contacts": [],
+               "sensors": {s_: {"ext": [0.0] * 6, "ext_base": [0.0, 0.0, -25.0 if 2400 <= i < 4800 else 0.0, 0, 0, 0]}
+                           for s_ in fx.SENSORS}}
+        if 2400 <= i < 4800:
+            row["contacts"].append({"name": "A", "link": "panda_hand", "segment": "ee_ft", "point_base": PA,
+                                    "force_base": FA})
+        fh.write(json.dumps(row) + "\n")
+out2 = os.path.join(tmp, "plots-truth")
+p = subprocess.run([python, script, log_path, "--out", out2, "--truth", truth], capture_output=True, text=True,
+                   timeout=300)
+check(p.returncode == 0 and all(os.path.getsize(os.path.join(out2, n)) > 20000 for n in
+                                ("residuals.png", "contacts_time.png", "contacts_robot.png")),
+      f"with --truth: plots written ({p.stderr.strip()[-200:]!r})")
+
 # a log without residuals is refused, naming the channel
 empty = os.path.join(tmp, "empty.lcm")
 log = lcm.EventLog(empty, "w", overwrite=True)
