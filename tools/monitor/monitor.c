@@ -245,6 +245,8 @@ int main(int argc, char **argv)
 	double t0 = now_s(), next = t0 + interval, complete_at = 0;
 	long updates = 0;
 	int rc = 0;
+	int64_t st_seen = 0;
+	int last_state = -1;
 	cdt_view_tick_rate(&v, t0);
 	while (!stop_requested) {
 		double now = now_s();
@@ -270,7 +272,20 @@ int main(int argc, char **argv)
 		if (once) {
 			/* Complete: status and residuals seen; contacts only flow while a
 			 * contact is active or at a change, so wait one interval more for them. */
-			if (!complete_at && st.count && re.count)
+			/* No residuals come in INIT or FAULT (the observer is not
+			 * stepping) nor after STOPPED: the status alone is then complete. */
+			if (st.count != st_seen) {
+				contactd_status_t m;
+				if (contactd_status_t_decode(st.buf, 0, (int)st.len, &m) >= 0) {
+					last_state = m.state;
+					contactd_status_t_decode_cleanup(&m);
+				}
+				st_seen = st.count;
+			}
+			int no_residuals_expected = last_state == CONTACTD_STATUS_T_STATE_INIT ||
+				last_state == CONTACTD_STATUS_T_STATE_FAULT ||
+				last_state == CONTACTD_STATUS_T_STATE_STOPPED;
+			if (!complete_at && st.count && (re.count || no_residuals_expected))
 				complete_at = now;
 			int done = complete_at && (co.count || now - complete_at >= interval);
 			if (!done && now - t0 < timeout)

@@ -130,8 +130,26 @@ try:
     check(js.get("status", 0) is None and js.get("residual", 0) is None and js.get("contacts", 0) is None,
           "and its snapshot says nothing was received")
     check("no status" in p.stderr and "no residuals" in p.stderr, f"and stderr says what is missing: {p.stderr.strip()!r}")
-    # a message of another type on a channel: counted, reported, not shown
+    # a daemon in FAULT publishes no residuals: its status alone is a complete snapshot
+    def fault_status():
+        for i in range(60):
+            m = fx.status(5000 + i)
+            m.state, m.state_name = 3, "FAULT"
+            lc2.publish("F_STATUS", m.encode())
+            time.sleep(0.01)
+
     lc2 = lcm.LCM(url)
+    g = threading.Thread(target=fault_status)
+    g.start()
+    p = subprocess.run([monitor, "--config", cfg.name, "--once", "--json", "--timeout", "5",
+                        "--status-channel", "F_STATUS", "--residual-channel", "F_NONE"],
+                       capture_output=True, text=True, timeout=30)
+    g.join()
+    js = json.loads(p.stdout.splitlines()[0]) if p.stdout.strip() else {}
+    check(p.returncode == 0 and (js.get("status") or {}).get("state_name") == "FAULT" and js.get("residual", 0) is None,
+          f"FAULT without residuals: --once complete with the status alone (rc {p.returncode}, {p.stderr.strip()!r})")
+
+    # a message of another type on a channel: counted, reported, not shown
 
     def garbage():
         for _ in range(100):
