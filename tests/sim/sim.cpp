@@ -208,14 +208,15 @@ Scenario Scenario::load(const std::string& file) {
     s.fric_coulomb = vec_or_scalar(p->get("coulomb"), n, 0);
   }
   s.tau_bias = VecX::Zero(n);
+  s.pos_noise = s.vel_noise = s.tau_noise = VecX::Zero(n);
   s.joint_rate_hz = s.rate_hz;
   if (auto j = root.get("joints")) {
     j->only({"counts_per_rev", "vel_resolution", "pos_noise", "vel_noise", "tau_noise", "tau_bias", "rate_hz"});
     s.enc_counts_per_rev = j->num_or("counts_per_rev", 0);
     s.vel_resolution = j->num_or("vel_resolution", 0);
-    s.pos_noise = j->num_or("pos_noise", 0);
-    s.vel_noise = j->num_or("vel_noise", 0);
-    s.tau_noise = j->num_or("tau_noise", 0);
+    s.pos_noise = vec_or_scalar(j->get("pos_noise"), n, 0);
+    s.vel_noise = vec_or_scalar(j->get("vel_noise"), n, 0);
+    s.tau_noise = vec_or_scalar(j->get("tau_noise"), n, 0);
     s.tau_bias = vec_or_scalar(j->get("tau_bias"), n, 0);
     if (auto r = j->get("rate_hz")) {
       s.joint_rate_hz = r->num();
@@ -396,8 +397,8 @@ void Simulator::step(Tick& o) {
   if (o.joint_fresh) {
     double pres = sc_.enc_counts_per_rev > 0 ? 2 * M_PI / sc_.enc_counts_per_rev : 0;
     for (int i = 0; i < n; i++) {
-      held_q_[i] = quantize(q_[i] + sc_.pos_noise * gauss(), pres);
-      held_qd_[i] = quantize(qd_[i] + sc_.vel_noise * gauss(), sc_.vel_resolution);
+      held_q_[i] = quantize(q_[i] + sc_.pos_noise[i] * gauss(), pres);
+      held_qd_[i] = quantize(qd_[i] + sc_.vel_noise[i] * gauss(), sc_.vel_resolution);
     }
   }
   o.q_meas = held_q_;
@@ -415,7 +416,7 @@ void Simulator::step(Tick& o) {
   VecX tau = ff + sc_.kp.cwiseProduct(qdes - qf) + sc_.kd.cwiseProduct(qddes - qdf);
   o.tau_act = tau;
   if (o.joint_fresh)
-    for (int i = 0; i < n; i++) held_tau_[i] = tau[i] + sc_.tau_bias[i] + sc_.tau_noise * gauss();
+    for (int i = 0; i < n; i++) held_tau_[i] = tau[i] + sc_.tau_bias[i] + sc_.tau_noise[i] * gauss();
   o.tau_meas = held_tau_;
 
   // True accelerations and transmitted wrenches at this instant.

@@ -81,7 +81,7 @@ struct Scenario {
   // sensors
   double enc_counts_per_rev = 0;  // 0: no quantization
   double vel_resolution = 0;      // rad/s, 0: none
-  double pos_noise = 0, vel_noise = 0, tau_noise = 0;
+  VecX pos_noise, vel_noise, tau_noise;  // std dev per joint (a scalar in the file applies to all)
   VecX tau_bias;
   double joint_rate_hz = 8000;
   std::vector<FtModel> ft;        // per rig sensor

@@ -352,7 +352,7 @@ START_TEST(scenarios_deterministic) {
     Scenario sc = Scenario::load("tests/scenarios/" + n);
     std::string a = run_prefix(sc, 160), b = run_prefix(sc, 160);
     ck_assert_msg(a == b, "%s: two runs from seed %llu differ", n.c_str(), (unsigned long long)sc.seed);
-    bool noisy = sc.tau_noise > 0 || sc.err_mass > 0;
+    bool noisy = sc.tau_noise.maxCoeff() > 0 || sc.err_mass > 0;
     for (auto& f : sc.ft) noisy |= f.force_noise > 0;
     if (noisy) {
       Scenario sc2 = sc;
