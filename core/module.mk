@@ -70,3 +70,13 @@ $(BIN)/bench_localize: $(OBJ)/bench/core/bench_localize.cpp.o $(LIB)/libcontactd
 BENCHES += $(BIN)/bench_localize
 # test_localize runs `contactd-model localize`.
 $(BIN)/test_core: | $(BIN)/contactd-model
+
+# libFuzzer target for the configuration loader, built with clang from the
+# core sources directly so the loader is instrumented.
+FUZZ_CXX ?= clang++
+CORE_FUZZ_FLAGS := -std=c++17 -g -O1 -fsanitize=fuzzer,address,undefined -fno-sanitize-recover=undefined \
+                   -D_GNU_SOURCE -DEIGEN_MPL2_ONLY -I. $(CORE_CFLAGS)
+$(BIN)/fuzz_core_config: core/fuzz/fuzz_core_config.cpp $(CORE_SRCS) $(wildcard core/*.h core/*.hpp)
+	@mkdir -p $(@D)
+	$(FUZZ_CXX) $(CORE_FUZZ_FLAGS) -o $@ $< $(CORE_SRCS) $(CORE_LDLIBS)
+FUZZERS += $(BIN)/fuzz_core_config
