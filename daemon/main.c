@@ -11,6 +11,7 @@
 #include <errno.h>
 #include <getopt.h>
 #include <inttypes.h>
+#include <poll.h>
 #include <pthread.h>
 #include <signal.h>
 #include <stdio.h>
@@ -72,9 +73,17 @@ typedef struct {
 static void *lcm_thread(void *p)
 {
 	lcm_arg *a = p;
+	struct pollfd pfd = { .fd = lcm_get_fileno(a->lcm), .events = POLLIN };
 	while (!atomic_load(&a->stop)) {
-		lcm_handle_timeout(a->lcm, 1);
+		/* Commands when there are any, records as soon as they come: a short
+		 * sleep when idle keeps the hand-off latency near 100 us. */
+		if (poll(&pfd, 1, 0) > 0)
+			lcm_handle(a->lcm);
 		int n = cdd_pub_consume(a->P);
+		if (n == 0) {
+			struct timespec ts = { 0, 100000 };
+			nanosleep(&ts, NULL);
+		}
 		/* A stalled loop sends no records: keep the status coming from here. */
 		if (n == 0) {
 			int64_t t = now_ns(CLOCK_REALTIME);

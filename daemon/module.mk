@@ -28,9 +28,7 @@ $(BIN)/bench_daemon: $(OBJ)/daemon/bench_daemon.c.o $(OBJ)/tests/unit/daemon/syn
 	$(CXX) $(LDFLAGS) -o $@ $(OBJ)/daemon/bench_daemon.c.o $(OBJ)/tests/unit/daemon/synth.c.o \
 	    $(DAEMON_LDLIBS) $(LDLIBS)
 $(OBJ)/daemon/bench_daemon.c.o: | $(LCM_STAMP)
-ifneq ($(wildcard daemon/bench_daemon.c),)
-BENCHES += $(BIN)/bench_daemon
-endif
+BENCHES += $(BIN)/bench_daemon daemon/bench_e2e.sh
 
 # Unit tests: one Check runner from tests/unit/daemon/*.c.
 DAEMON_TEST_SRCS := $(sort $(wildcard tests/unit/daemon/*.c))

@@ -11,6 +11,7 @@ against the counts the tools report (replayer --json, cangen -n).
                           watchdog, final status
   daemon_hil.py faults    sensor silent, bus down/up, malformed frames, flood
   daemon_hil.py nosub     no subscriber while running: nothing lost, nothing blocked
+  daemon_hil.py e2e [OUT] end-to-end latency, frame receive -> contact message (benchmark)
 """
 import json, os, signal, socket, subprocess, sys, tempfile, threading, time
 
@@ -40,6 +41,7 @@ class Sub:
     def __init__(self):
         self.lc = lcm.LCM(URL)
         self.res, self.status, self.contacts, self.acks = [], [], [], []
+        self.contacts_rx = []
         self.lc.subscribe("CONTACTD_RESIDUAL", self.on_res)
         self.lc.subscribe("CONTACTD_STATUS", self.on_status)
         self.lc.subscribe("CONTACTD_CONTACTS", self.on_contacts)
@@ -55,13 +57,16 @@ class Sub:
     def on_res(self, ch, data):
         m = residual_t.decode(data)
         self.res.append((m.utime, m.tick, m.state, list(m.joint_residual),
-                         [list(r) for r in m.residual_sensor], list(m.sensor_valid), list(m.q)))
+                         [list(r) for r in m.residual_sensor], list(m.sensor_valid), list(m.q),
+                         list(m.sensor_age_us), time.time_ns() // 1000))
 
     def on_status(self, ch, data):
         self.status.append(status_t.decode(data))
 
     def on_contacts(self, ch, data):
-        self.contacts.append(contacts_t.decode(data))
+        m = contacts_t.decode(data)
+        self.contacts.append(m)
+        self.contacts_rx.append((m.tick, m.utime, m.ncontacts, time.time_ns() // 1000))
 
     def on_ack(self, ch, data):
         self.acks.append(ack_t.decode(data))
@@ -411,9 +416,46 @@ def mode_nosub(d):
     nt.close()
 
 
+def pct(v, q):
+    v = sorted(v)
+    return v[min(len(v) - 1, int(q * len(v)))] if v else float("nan")
+
+
+def mode_e2e(d):
+    """End-to-end latency: a frame's kernel receive time to the contact message
+    at a subscriber = (subscriber receive - message utime) + the age at that tick
+    of the newest flange-sensor frame (residual_t.sensor_age_us of the same tick;
+    utime is the tick time in the clock of the kernel's receive stamps)."""
+    out = sys.argv[2] if len(sys.argv) > 2 else None
+    sc = scenario("contact_ee", d)
+    sub = Sub()
+    nt = Notify(d)
+    p = start_daemon(d, nt)
+    check(nt.wait_for("READY=1", 15), "READY=1")
+    replay(os.path.join(sc, "can.log"), d, "replay")
+    time.sleep(0.3)
+    stop_daemon(p, d)
+    sub.close()
+    nt.close()
+    age = {r[1]: r[7][2] for r in sub.res}
+    print("%d residual and %d contacts messages" % (len(sub.res), len(sub.contacts)))
+    pub = [rx - ut for tick, ut, n, rx in sub.contacts_rx if n]
+    e2e = [rx - ut + age[tick] for tick, ut, n, rx in sub.contacts_rx if n and tick in age]
+    check(len(e2e) > 20, "contact messages joined with their tick's frame age (%d)" % len(e2e))
+    res = {"where": "user-mode Linux vcan bed (not host timing)", "samples": len(e2e),
+           "e2e_p50_us": pct(e2e, 0.5), "e2e_p99_us": pct(e2e, 0.99), "e2e_max_us": max(e2e or [0]),
+           "tick_to_subscriber_p50_us": pct(pub, 0.5), "tick_to_subscriber_p99_us": pct(pub, 0.99)}
+    print("end-to-end (kernel rx of the frame -> contact message at a subscriber), %d samples, "
+          "in the bed: p50 %.0f us, p99 %.0f us, max %.0f us; tick -> subscriber p50 %.0f us, p99 %.0f us" %
+          (len(e2e), res["e2e_p50_us"], res["e2e_p99_us"], res["e2e_max_us"],
+           res["tick_to_subscriber_p50_us"], res["tick_to_subscriber_p99_us"]))
+    if out:
+        json.dump(res, open(out, "w"))
+
+
 def main():
     mode = sys.argv[1] if len(sys.argv) > 1 else ""
-    fn = {"live": mode_live, "faults": mode_faults, "nosub": mode_nosub}.get(mode)
+    fn = {"live": mode_live, "faults": mode_faults, "nosub": mode_nosub, "e2e": mode_e2e}.get(mode)
     if not fn:
         sys.exit(__doc__)
     with tempfile.TemporaryDirectory(prefix="cdd-hil-") as d:
