@@ -78,7 +78,15 @@ struct Sim {
             K.push_back(cd_model_gain(m, c));
     }
 
-    double bump(double t) const { return t > 0 && t < Tf ? std::pow(std::sin(M_PI * t / Tf), 2) : 0; }
+    bool hold = false;      // force rises over Tf and then stays (else a sin² bump)
+    double amp = 0.25;      // amplitude of the tracked sinusoids, rad
+
+    double bump(double t) const
+    {
+        if (hold)
+            return t <= 0 ? 0 : t >= Tf ? 1 : std::pow(std::sin(0.5 * M_PI * t / Tf), 2);
+        return t > 0 && t < Tf ? std::pow(std::sin(M_PI * t / Tf), 2) : 0;
+    }
 
     void desired(double t, VecX &qd_, VecX &qdd_) const
     {
@@ -86,7 +94,7 @@ struct Sim {
         qd_.resize(n);
         qdd_.resize(n);
         for (int j = 0; j < n; j++) {
-            double A = 0.25, w = 2 * M_PI * (1.0 + 0.3 * j);
+            double A = amp, w = 2 * M_PI * (1.0 + 0.3 * j);
             qd_[j] = q0[j] + A * std::sin(w * t);
             qdd_[j] = A * w * std::cos(w * t);
         }
@@ -226,6 +234,7 @@ struct RunResult {
     double max_sensor_res[3] = {0, 0, 0};        // max |r_sensor force/moment| per ws (decoupling)
     double max_joint_diff_classical = 0;
     double pose_err = 0, base_map_err = 0;       // sensor poses, base-frame residuals
+    double final_err_ext = 0, final_err_base = 0, final_ref = 0; // last sample, sensors, vs r_ref
     std::vector<double> ft_ext, ft_base;         // every F/T residual force sample
 };
 
@@ -302,6 +311,17 @@ RunResult run(Sim &sim, double dt, int every, bool with_baseline)
                 }
             }
         }
+        if (k == steps && with_baseline) {
+            VecX rr = y.tail(sim.nbar);
+            for (int s = 0; s < sim.ns; s++) {
+                int c = cd_model_sensor_coord(sim.m, s);
+                for (int i = 0; i < 6; i++) {
+                    res.final_err_ext = std::max(res.final_err_ext, std::fabs(oe.r_sensor[s][i] - rr[c + i]));
+                    res.final_err_base = std::max(res.final_err_base, std::fabs(ob.r_sensor[s][i] - rr[c + i]));
+                    res.final_ref = std::max(res.final_ref, std::fabs(rr[c + i]));
+                }
+            }
+        }
         if (k < steps)
             y = sim.rk4(t, y, dt);
     }
@@ -369,6 +389,27 @@ START_TEST(t_decoupling_joint_disturbance)
     ck_assert_msg(d_ext < 1e-9, "extended F/T residuals moved by %g N", d_ext);
     ck_assert_msg(a.max_sensor_res[0] < 1e-3, "extended F/T residual %g N", a.max_sensor_res[0]);
     ck_assert_msg(d_base > 0.1, "baseline F/T residuals moved only %g N", d_base);
+}
+END_TEST
+
+/* The baseline is a correct estimator where its assumptions hold: with the
+ * arm at rest under a constant external force it converges to the same
+ * sensor wrenches as the extended observer and the reference filter. */
+START_TEST(t_baseline_converges_at_rest)
+{
+    Sim sim;
+    sim.load();
+    sim.amp = 0;
+    sim.hold = true;
+    sim.Tf = 0.1;
+    sim.T = 1.0;
+    sim.forces.push_back({"panda_hand", Vec3(0.0, 0.04, 0.06), Vec3(8.0, -5.0, 12.0)});
+    RunResult a = run(sim, 1.0 / 8000, 1, true);
+    printf("held force, after 1 s: |r - r_ref| extended %.2e, baseline %.2e (of %.2f)\n", a.final_err_ext,
+           a.final_err_base, a.final_ref);
+    ck_assert_msg(a.final_ref > 5.0, "test is vacuous");
+    ck_assert_msg(a.final_err_ext < 1e-4 * a.final_ref, "extended %g", a.final_err_ext);
+    ck_assert_msg(a.final_err_base < 1e-2 * a.final_ref, "baseline %g", a.final_err_base);
 }
 END_TEST
 
@@ -539,6 +580,7 @@ extern "C" Suite *suite_observer(void)
     tcase_set_timeout(tc, 120);
     tcase_add_test(tc, t_closed_loop_follows_first_order_filter);
     tcase_add_test(tc, t_decoupling_joint_disturbance);
+    tcase_add_test(tc, t_baseline_converges_at_rest);
     tcase_add_test(tc, t_step_allocates_nothing);
     tcase_add_test(tc, t_step_bad_input);
     tcase_add_test(tc, t_step_sensor_conventions);
