@@ -113,8 +113,7 @@ int main(int argc, char **argv)
             cd::kinematics(*m, *ws, in.q, in.qd);
             cd::crba(*m, *ws);
             cd::coriolis_matrix(*m, *ws, C);
-            cd::kinematics(*m, *ws, in.q, in.qd);
-            cd::gravity_torque(*m, *ws, g);
+            cd::gravity_torque(*m, *ws, g);   // reuses the poses (zeroes the twists)
             for (int i = 0; i < n; i++) {
                 double pi = 0, ct = 0;
                 for (int j = 0; j < n; j++) {
