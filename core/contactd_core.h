@@ -189,7 +189,8 @@ typedef struct {
  * core/observer.cpp), residuals mapped to the base frame, then the contact
  * step (segment wrenches, detection, localization, joint check: contacts).
  * The first call after cd_ws_new/cd_observer_reset/cd_ws_set_mode records
- * p̄(0) and returns zero residuals.
+ * p̄(0) and returns zero momentum residuals (the baseline mode's sensor
+ * estimate is not a filter state: it is returned from the first call on).
  * Real-time safe: no heap, no locks, no printing, bounded time.
  * Returns 0; CD_EINVAL (NULL argument, dt <= 0 or not finite: state unchanged);
  * CD_ENUM (non-finite input: state unchanged, output zeroed).
