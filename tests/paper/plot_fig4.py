@@ -23,7 +23,7 @@ def main():
     data = np.genfromtxt(os.path.join(d, "fig4_series.csv"), delimiter=",", names=True)
     t = data["t"]
 
-    fig, ax = plt.subplots(6, 1, figsize=(10, 15), sharex=True)
+    fig, ax = plt.subplots(7, 1, figsize=(10, 17), sharex=True)
     ax[0].plot(t, data["tau_ext5"], "k", lw=2, label="true $\\tau_{ext,5}$")
     ax[0].plot(t, data["r5_ext"], "C0--", label="joint-5 residual (both methods)")
     ax[0].set_ylabel("N m")
@@ -48,8 +48,13 @@ def main():
     a2.set_yscale("log")
     a2.set_ylabel("cond(J)")
     ax[5].set_title("Path: from the minimum-condition-number configuration across a singularity")
-    ax[5].set_xlabel("t [s]")
     ax[5].legend(loc="upper left")
+    for j in range(1, 8):
+        ax[6].plot(t, data[f"q{j}"], label=f"q{j}")
+    ax[6].set_ylabel("rad")
+    ax[6].set_title("joint trajectory")
+    ax[6].legend(ncol=7, fontsize=8)
+    ax[6].set_xlabel("t [s]")
     fig.tight_layout()
     out = os.path.join(d, "fig4.png")
     fig.savefig(out, dpi=90)
