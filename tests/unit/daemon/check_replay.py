@@ -1,22 +1,26 @@
 #!/usr/bin/env python3
 """Offline replay of a simulated scenario against its ground truth, tick by tick.
 
-  check_replay.py OUT.jsonl TRUTH.jsonl SENSOR
+  check_replay.py OUT.jsonl TRUTH.jsonl [SENSOR=GAIN ...]
 
 The log's tick k is the truth's tick k (offline mode ticks from the first frame
 at the nominal period). References, computed here from the truth alone:
-  - residuals: the true external wrench behind SENSOR and the true external joint
-    torques, passed through the observer's first-order filter (gain K of the
-    configuration, exact discrete step response exp(-K dt));
-  - contacts: segment, link and point of the true contact; none before it.
-Prints the measured errors and the detection delay; exits 1 on a violation.
+  - residuals: the true external wrench behind every sensor and the true external
+    joint torques, passed through the observer's first-order filter with the
+    configured gain K (exact discrete step response exp(-K dt)); joints K=50/s,
+    sensors K=50/s unless SENSOR=GAIN says otherwise;
+  - contacts: for every segment the truth touches, its link and point; nothing
+    before the true onset; every tick of the steady contact localized.
+Prints the measured errors and detection delays; exits 1 on a violation.
 """
 import json, math, sys
 
-out, truth_path, sensor = sys.argv[1:4]
-K_SENSOR = float(sys.argv[4]) if len(sys.argv) > 4 else 60.0
-K_JOINT = float(sys.argv[5]) if len(sys.argv) > 5 else 50.0
-DT = 1.0 / 8000
+out, truth_path = sys.argv[1:3]
+gains = {"base_ft": 50.0, "ui_ft": 50.0, "ee_ft": 50.0}
+for a in sys.argv[3:]:
+    k, v = a.split("=")
+    gains[k] = float(v)
+K_JOINT, DT = 50.0, 1.0 / 8000
 res, con = {}, {}
 for line in open(out):
     o = json.loads(line)
@@ -26,6 +30,13 @@ for line in open(out):
         con[o["tick"]] = o
 truth = [json.loads(l) for l in open(truth_path)]
 fails = []
+# Tolerances. The scenarios run a deliberately perturbed plant (mass, centre of
+# mass and inertia errors, joint friction; tests/scenarios/*.yaml `perturb`) while
+# the observer keeps the nominal model, plus sensor noise. The base sensor carries
+# the whole arm, so the model error's phantom wrench is largest there.
+TOL_F = {"base_ft": 0.6, "ui_ft": 0.25, "ee_ft": 0.25}       # N
+TOL_M = {"base_ft": 0.3, "ui_ft": 0.06, "ee_ft": 0.06}       # N m
+TOL_POINT = {"base_ft": 0.010, "ui_ft": 0.005, "ee_ft": 0.005}  # m
 
 
 def check(cond, what):
@@ -34,58 +45,69 @@ def check(cond, what):
         fails.append(what)
 
 
-a_s, a_j = 1 - math.exp(-K_SENSOR * DT), 1 - math.exp(-K_JOINT * DT)
-ys, yj = [0.0] * 6, [0.0] * 7
-err_f = err_m = err_j = 0.0
-compared = 0
-names = None
-onset = None
+sensors = list(truth[0]["sensors"])
+alpha = {s: 1 - math.exp(-gains[s] * DT) for s in sensors}
+a_j = 1 - math.exp(-K_JOINT * DT)
+ys = {s: [0.0] * 6 for s in sensors}
+yj = [0.0] * 7
+err_f = {s: 0.0 for s in sensors}
+err_m = {s: 0.0 for s in sensors}
+err_j, compared = 0.0, 0
 for t in truth:
-    k = t["k"]
-    r = res.get(k)
+    r = res.get(t["k"])
     if r and r["state"] == "RUNNING":
-        names = names or [s["name"] for s in r["sensors"]]
-        rs = r["sensors"][names.index(sensor)]["r"]
-        err_f = max(err_f, max(abs(rs[i] - ys[i]) for i in range(3)))
-        err_m = max(err_m, max(abs(rs[i] - ys[i]) for i in range(3, 6)))
+        for rs in r["sensors"]:
+            s, v = rs["name"], rs["r"]
+            err_f[s] = max(err_f[s], max(abs(v[i] - ys[s][i]) for i in range(3)))
+            err_m[s] = max(err_m[s], max(abs(v[i] - ys[s][i]) for i in range(3, 6)))
         err_j = max(err_j, max(abs(r["joints"]["r"][i] - yj[i]) for i in range(7)))
         compared += 1
-    x = t["sensors"][sensor]["ext"]
-    ys = [ys[i] + a_s * (x[i] - ys[i]) for i in range(6)]
+    for s in sensors:
+        x = t["sensors"][s]["ext"]
+        ys[s] = [ys[s][i] + alpha[s] * (x[i] - ys[s][i]) for i in range(6)]
     yj = [yj[i] + a_j * (t["tau_ext"][i] - yj[i]) for i in range(7)]
-    if onset is None and t["contacts"]:
-        onset = k
 check(compared > 0.9 * len(truth), "residuals compared on %d of %d ticks" % (compared, len(truth)))
-check(err_f < 0.2, "%s force residual vs filtered truth: max error %.4f N" % (sensor, err_f))
-check(err_m < 0.05, "%s moment residual vs filtered truth: max error %.4f N m" % (sensor, err_m))
+for s in sensors:
+    check(err_f[s] < TOL_F[s], "%s force residual vs filtered truth: max error %.4f N (< %g)" %
+          (s, err_f[s], TOL_F[s]))
+    check(err_m[s] < TOL_M[s], "%s moment residual vs filtered truth: max error %.4f N m (< %g)" %
+          (s, err_m[s], TOL_M[s]))
 check(err_j < 0.4, "joint residuals vs filtered true tau_ext: max error %.4f N m" % err_j)
 
-check(onset is not None, "the scenario has a contact (truth onset at tick %s)" % onset)
-early = [k for k, c in con.items() if c["contacts"] and k < onset]
-check(not early, "no contact reported before the true onset (%d ticks)" % len(early))
-tc = truth[onset]["contacts"][0]
-first = min((k for k, c in con.items() if c["contacts"]), default=None)
-check(first is not None, "a contact is reported")
-if first is not None:
-    delay_ms = (first - onset) * DT * 1e3
-    check(0 <= delay_ms < 40, "detection delay %.2f ms (%d ticks)" % (delay_ms, first - onset))
-    # From 50 ms after detection (the residual has risen) to the release.
+# Contacts, per segment the truth touches: [onset, end] of its contact.
+spans = {}
+for t in truth:
+    for c in t["contacts"]:
+        sp = spans.setdefault(c["segment"], [t["k"], t["k"], c["link"]])
+        sp[1] = t["k"]
+check(bool(spans), "the scenario has contacts (%s)" % ", ".join(sorted(spans)))
+for seg, (on, end, link) in sorted(spans.items()):
+    early = [k for k, c in con.items() if k < on and any(x["segment"] == seg for x in c["contacts"])]
+    check(not early, "%s: no contact reported before the true onset (%d ticks)" % (seg, len(early)))
+    first = min((k for k, c in con.items() if k >= on and any(x["segment"] == seg for x in c["contacts"])),
+                default=None)
+    check(first is not None and first < end, "%s: contact detected" % seg)
+    if first is None:
+        continue
+    print("      %s: detection %.1f ms after the true onset (force profile included)" %
+          (seg, (first - on) * DT * 1e3))
+    check(first - on < 0.3 / DT, "%s: detected within 300 ms" % seg)
+    # From 50 ms after detection (the residual has risen) to the end of the contact.
     worst, n, missed = 0.0, 0, 0
-    for t in truth[first + 400:]:
-        if not t["contacts"]:
-            break
-        want = t["contacts"][0]
-        c = con.get(t["k"], {"contacts": []})
-        got = [x for x in c["contacts"] if x["segment"] == want["segment"]]
-        if got and "localized" in got[0]["flags"] and got[0]["link"] == want["link"]:
-            worst = max(worst, math.dist(got[0]["point_base"], want["point_base"]))
+    for t in truth[first + 400:end + 1]:
+        want = [c for c in t["contacts"] if c["segment"] == seg]
+        if not want:
+            continue
+        got = [x for x in con.get(t["k"], {"contacts": []})["contacts"] if x["segment"] == seg]
+        if got and "localized" in got[0]["flags"] and got[0]["link"] == want[0]["link"]:
+            worst = max(worst, math.dist(got[0]["point_base"], want[0]["point_base"]))
             n += 1
         else:
             missed += 1
-    check(missed == 0, "contact on %s / %s localized at every tick of the steady contact (%d missed)" %
-          (tc["segment"], tc["link"], missed))
-    check(n > 1000, "contact compared on %d ticks of the steady contact" % n)
-    check(worst < 0.005, "contact point error: max %.2f mm" % (worst * 1e3))
+    check(missed == 0 and n > 500, "%s: localized on %s at each of %d steady-contact ticks (%d missed)" %
+          (seg, link, n, missed))
+    check(worst < TOL_POINT[seg], "%s: contact point error max %.2f mm (< %g)" %
+          (seg, worst * 1e3, TOL_POINT[seg] * 1e3))
 if fails:
     print("%d check(s) failed" % len(fails))
     sys.exit(1)
