@@ -95,7 +95,10 @@ def main():
     a = ap.parse_args()
 
     url, channel = "", "CONTACTD_CONTACTS"
-    config = a.config or os.environ.get("CONTACTD_CONFIG") or os.path.join(REPO, "config", "rig.yaml")
+    named = a.config or os.environ.get("CONTACTD_CONFIG")
+    config = named or os.path.join(REPO, "config", "rig.yaml")
+    if named and not os.path.exists(named):
+        sys.exit(f"supervisor.py: {named}: no such configuration file")
     if os.path.exists(config):
         url, channel = lcm_section(config)
     url = a.url or url

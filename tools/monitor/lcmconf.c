@@ -196,8 +196,9 @@ int cdt_default_config(const char *argv0, char *out, size_t len)
 {
 	const char *env = getenv("CONTACTD_CONFIG");
 	if (env && env[0]) {
+		/* named explicitly: a missing file is the caller's error to report */
 		snprintf(out, len, "%s", env);
-		return exists(out) ? 0 : -ENOENT;
+		return 0;
 	}
 	char self[PATH_MAX];
 	ssize_t n = readlink("/proc/self/exe", self, sizeof self - 1);

@@ -40,7 +40,8 @@ void cdt_lcmconf_defaults(cdt_lcmconf *c);
  * "FILE:LINE: key 'lcm.x': expected ..., got ..." in err. */
 int cdt_lcmconf_load(const char *path, cdt_lcmconf *c, char *err, size_t errlen);
 
-/* The configuration file tools use when none is given: $CONTACTD_CONFIG, else
+/* The configuration file tools use when none is given: $CONTACTD_CONFIG (returned
+ * whether or not it exists, so that loading it reports a wrong name), else
  * config/rig.yaml of the repository the binary was built in (argv0's
  * ../../config/rig.yaml), else /etc/contactd/contactd.yaml, else
  * PREFIX/share/contactd/rig.yaml beside an installed binary (argv0's

@@ -398,6 +398,8 @@ def main():
     ap.add_argument("--contacts-channel")
     a = ap.parse_args()
 
+    if not os.path.exists(a.config) and (a.config != os.path.join(REPO, "config", "rig.yaml")):
+        sys.exit(f"contactd_plots: {a.config}: no such configuration file")
     ch, urdf = lcm_channels(a.config)
     for k in ch:
         v = getattr(a, k + "_channel")

@@ -100,6 +100,24 @@ START_TEST(conf_errors_name_file_line_key)
 }
 END_TEST
 
+START_TEST(conf_default_path)
+{
+	char path[4096], err[256];
+	cdt_lcmconf c;
+	cdt_lcmconf_defaults(&c);
+	/* a named file is returned even when missing, so loading it reports the name */
+	setenv("CONTACTD_CONFIG", "/nonexistent/x.yaml", 1);
+	ck_assert_int_eq(cdt_default_config("contactd-monitor", path, sizeof path), 0);
+	ck_assert_str_eq(path, "/nonexistent/x.yaml");
+	ck_assert_int_eq(cdt_lcmconf_load(path, &c, err, sizeof err), -ENOENT);
+	/* unset: the build's config/rig.yaml, found from this runner in build/bin */
+	unsetenv("CONTACTD_CONFIG");
+	ck_assert_int_eq(cdt_default_config("build/bin/test_tools", path, sizeof path), 0);
+	ck_assert_msg(strstr(path, "/../../config/rig.yaml") != NULL, "got %s", path);
+	ck_assert_int_eq(cdt_lcmconf_load(path, &c, err, sizeof err), 0);
+}
+END_TEST
+
 /* ---- policy ---- */
 
 static contactd_contact_t kc[4];
@@ -280,6 +298,7 @@ int main(void)
 	tcase_add_test(t, conf_defaults_without_lcm_section);
 	tcase_add_test(t, conf_nested_and_flat_channels);
 	tcase_add_test(t, conf_errors_name_file_line_key);
+	tcase_add_test(t, conf_default_path);
 	suite_add_tcase(s, t);
 	t = tcase_create("policy");
 	tcase_add_test(t, policy_table_boundaries);
