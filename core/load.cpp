@@ -603,6 +603,21 @@ void build(Ctx &c, const Cfg &cfg, cd_model &m)
             cur = parent_of[cur]->parent;
         }
     }
+    {
+        // Exactly one root: a link that no joint has as its child.
+        const std::pair<const std::string, int> *first = nullptr;
+        for (auto &l : sc.link_line)
+            if (!parent_of.count(l.first)) {
+                if (first)
+                    c.fail(CD_EMODEL, l.second, "link '%s' and link '%s' (line %d) both have no parent joint: "
+                           "expected one root link", l.first.c_str(), first->first.c_str(), first->second);
+                first = &l;
+            }
+        if (!first && !sc.link_line.empty())
+            c.fail(CD_EMODEL, 1, "no root link: every link is the child of a joint (a loop)");
+        if (sc.link_line.empty())
+            c.fail(CD_EMODEL, 1, "no <link> element");
+    }
     auto jline = [&](const std::string &name) { auto it = sc.joint_line.find(name); return it == sc.joint_line.end() ? 1 : it->second; };
     auto lline = [&](const std::string &name) { auto it = sc.link_line.find(name); return it == sc.link_line.end() ? 1 : it->second; };
 

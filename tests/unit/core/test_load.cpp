@@ -280,6 +280,9 @@ START_TEST(t_error_loop_and_links)
     expect(c, CD_EMODEL, "urdf", line_of(c.urdf, "<joint name=\"extra_joint\""),
            "loop: link 'panda_link3' is the child of joint 'panda_joint3'");
     c = rig();
+    c.urdf = edit(c.urdf, "    <link name=\"ui_handle\">", "    <link name=\"stray\"/>\n    <link name=\"ui_handle\">");
+    expect(c, CD_EMODEL, "urdf", line_of(c.urdf, "<link name=\"stray\""), "both have no parent joint: expected one root link");
+    c = rig();
     c.urdf = edit(c.urdf, "<child link=\"ui_handle\"/>", "<child link=\"ui_grip\"/>");
     expect(c, CD_EMODEL, "urdf", line_of(c.urdf, "<joint name=\"ui_ft_joint\""),
            "joint 'ui_ft_joint': unknown child link 'ui_grip'");
