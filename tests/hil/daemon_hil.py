@@ -51,8 +51,12 @@ class Sub:
         self.th.start()
 
     def run(self):
-        while not self.stop:
-            self.lc.handle_timeout(50)
+        # After close(): keep handling until 0.5 s pass without a message, so a
+        # backlog in the socket is read to the end.
+        while True:
+            got = self.lc.handle_timeout(500 if self.stop else 50)
+            if self.stop and got == 0:
+                break
 
     def on_res(self, ch, data):
         m = residual_t.decode(data)
@@ -72,7 +76,6 @@ class Sub:
         self.acks.append(ack_t.decode(data))
 
     def close(self):
-        time.sleep(0.3)
         self.stop = True
         self.th.join()
 
