@@ -198,7 +198,7 @@ lcm:
 # stale or non-finite; the observer resets when it returns).
 health:
   recover_ms: 1          # joints fresh this long before leaving INIT/FAULT
-  sensor_settle_ms: 50   # a sensor that was stale is valid again after this long
+  sensor_settle_ms: 100  # a stale sensor is valid again after this long (5/K at K = 50/s)
   init_grace_ms: 100     # INIT waits this long for every F/T sensor
   init_timeout_ms: 2000  # INIT -> FAULT without joint data
 

@@ -34,7 +34,7 @@ void cdd_config_defaults(cdd_config *c)
 	c->lcm.residual_decimation = 1;
 	c->lcm.status_hz = 10;
 	c->health.recover_ms = 1;
-	c->health.sensor_settle_ms = 50;
+	c->health.sensor_settle_ms = 100;
 	c->health.init_grace_ms = 100;
 	c->health.init_timeout_ms = 2000;
 	c->commands.enabled = false;
