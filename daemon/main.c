@@ -57,6 +57,7 @@ typedef struct {
 static void *rt_thread(void *p)
 {
 	rt_arg *a = p;
+	pthread_setname_np(pthread_self(), "contactd-rt");
 	a->setup_rc = cdd_rt_setup(a->L, a->report, sizeof a->report);
 	atomic_store(&a->setup_done, 1);
 	if (a->setup_rc == 0)
@@ -73,6 +74,7 @@ typedef struct {
 static void *lcm_thread(void *p)
 {
 	lcm_arg *a = p;
+	pthread_setname_np(pthread_self(), "contactd-lcm");
 	struct pollfd pfd = { .fd = lcm_get_fileno(a->lcm), .events = POLLIN };
 	while (!atomic_load(&a->stop)) {
 		/* Commands when there are any, records as soon as they come: a short
