@@ -8,8 +8,12 @@ converge to (same gains as the observer).
     accuracy.py OUTDIR [SCENARIO.yaml ...]
 
 Per scenario: joint residual error (max, rms, N m), F/T residual error per
-sensor in the base frame (force N, moment N m; max, rms), and in contact-free
-scenarios the largest phantom segment force. Writes OUTDIR/accuracy.json.
+sensor in the base frame (force N, moment N m; max, rms), in contact-free
+scenarios the largest phantom segment force, and from the daemon's own
+contact records: per true contact the delay from its onset to the contact's
+onset_tick, the point error (median/p90, mm; a pull's point is not compared,
+the daemon's record has no exit point), and contact episodes no true contact
+explains. Writes OUTDIR/accuracy.json.
 """
 import glob
 import json
@@ -71,11 +75,51 @@ def main():
                                  for k in ks_valid])
                 ph = max(ph, float(np.linalg.norm(segw[:, :3], axis=1).max()))
             r["phantom_segment_force_max"] = ph
+        # The daemon's contacts: episodes per segment by onset_tick.
+        seen, pts = {}, {}
+        for line in open(out):
+            dd = json.loads(line)
+            if dd.get("type") != "contacts":
+                continue
+            k = round((dd["t"] - T0 - LATENCY) * rate)
+            for c in dd["contacts"]:
+                seen.setdefault((c["segment"], c["onset_tick"]), k)
+                if "localized" in c["flags"] and 0 <= k < len(con):
+                    tc = [x for x in con[k] if x["segment"] == c["segment"]]
+                    if tc and not tc[0]["name"].startswith("pull"):
+                        pts.setdefault(tc[0]["name"], []).append(
+                            1000 * float(np.linalg.norm(np.array(c["point_base"]) - np.array(tc[0]["point_base"]))))
+        # True contact episodes (segment, name, first tick, last tick).
+        tep = {}
+        for k, cs in enumerate(con):
+            for x in cs:
+                e = tep.setdefault(x["name"], [x["segment"], k, k])
+                e[2] = k
+        det, false = {}, 0
+        for (segname, onset), _ in seen.items():
+            owners = [n for n, (sg, a, b) in tep.items() if sg == segname and a <= onset <= b + 400]
+            if owners:
+                n = owners[0]
+                det.setdefault(n, onset - tep[n][1])
+            else:
+                false += 1
+        r["daemon_contacts"] = {
+            n: {"detected": n in det, "delay_ticks_from_onset": det.get(n),
+                "point_error_mm_median": float(np.median(pts[n])) if n in pts else None,
+                "point_error_mm_p90": float(np.percentile(pts[n], 90)) if n in pts else None}
+            for n in tep}
+        r["daemon_false_contacts"] = false
         results[name] = r
         print(f"  {name:20s} joints {r['joint_max']:.3f}/{r['joint_rms']:.3f} N m   " +
               "  ".join(f"{s} {r[s]['force_max']:.3f}/{r[s]['force_rms']:.3f} N" for s in meta["sensors"]) +
               (f"   phantom {r['phantom_segment_force_max']:.3f} N" if "phantom_segment_force_max" in r else ""),
               flush=True)
+        for n, v in r["daemon_contacts"].items():
+            print(f"      {n:18s} " + ("detected %d ticks after onset" % v["delay_ticks_from_onset"] if v["detected"]
+                                        else "NOT detected") +
+                  (f", point {v['point_error_mm_median']:.1f}/{v['point_error_mm_p90']:.1f} mm (median/p90)"
+                   if v["point_error_mm_median"] is not None else ""))
+        print(f"      false contact episodes: {r['daemon_false_contacts']}")
     json.dump(results, open(os.path.join(outdir, "accuracy.json"), "w"), indent=1)
     print(f"(max/rms error against the filtered truth; written to {outdir}/accuracy.json)")
 
