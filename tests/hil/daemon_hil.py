@@ -10,6 +10,7 @@ against the counts the tools report (replayer --json, cangen -n).
   daemon_hil.py live      scenario replayed live: residuals vs truth, readiness,
                           watchdog, final status
   daemon_hil.py faults    sensor silent, bus down/up, malformed frames, flood
+  daemon_hil.py multi     structure + handle + tool contacts at once, replayed live
   daemon_hil.py nosub     no subscriber while running: nothing lost, nothing blocked
   daemon_hil.py e2e [OUT] end-to-end latency, frame receive -> contact message (benchmark)
 """
@@ -419,6 +420,47 @@ def mode_nosub(d):
     nt.close()
 
 
+def mode_multi(d):
+    """Three simultaneous contacts (structure, handle, tool) replayed live: each
+    segment's contact found on the true link at the true point."""
+    sc = scenario("multi_contact", d)
+    truth = [json.loads(l) for l in open(os.path.join(sc, "truth.jsonl"))]
+    sub = Sub()
+    nt = Notify(d)
+    p = start_daemon(d, nt)
+    check(nt.wait_for("READY=1", 15), "READY=1 received on the notify socket")
+    rj = replay(os.path.join(sc, "can.log"), d, "replay")
+    time.sleep(0.5)
+    rc, err = stop_daemon(p, d)
+    sub.close()
+    nt.close()
+    check(rc == 0, "contactd exits 0 on SIGTERM (got %s)" % rc)
+    fin = final_status(sub)
+    check(fin is not None and fin.ring_drops == 0 and fin.publish_errors == 0,
+          "final status, nothing lost")
+    if fin is not None:
+        sent = sent_per_iface(rj)
+        check(sum(fin.bus_frames) + sum(fin.bus_drops) == sum(sent.values()),
+              "every replayed frame accounted for")
+    # Truth: each segment's contact point at the middle of the time all three touch.
+    both = [t for t in truth if len(t["contacts"]) == 3]
+    check(len(both) > 1000, "the scenario has three contacts at once (%d ticks)" % len(both))
+    mid = both[len(both) // 2]
+    tol = {"base_ft": 0.010, "ui_ft": 0.005, "ee_ft": 0.005}   # as in check_replay.py
+    three = [m for m in sub.contacts if m.ncontacts == 3]
+    check(len(three) > 30, "messages with three contacts at once (%d)" % len(three))
+    for want in mid["contacts"]:
+        seg = want["segment"]
+        pts = [k.point_base for m in three for k in m.contacts
+               if k.segment == seg and k.link == want["link"] and k.flags & 1]
+        check(len(pts) > 0.9 * len(three), "%s: localized on %s in %d of %d messages" %
+              (seg, want["link"], len(pts), len(three)))
+        if pts:
+            med = [plateau([q[i] for q in pts]) for i in range(3)]
+            err = sum((med[i] - want["point_base"][i]) ** 2 for i in range(3)) ** 0.5
+            check(err < tol[seg], "%s: contact point %.1f mm from the truth" % (seg, err * 1e3))
+
+
 def pct(v, q):
     v = sorted(v)
     return v[min(len(v) - 1, int(q * len(v)))] if v else float("nan")
@@ -458,7 +500,8 @@ def mode_e2e(d):
 
 def main():
     mode = sys.argv[1] if len(sys.argv) > 1 else ""
-    fn = {"live": mode_live, "faults": mode_faults, "nosub": mode_nosub, "e2e": mode_e2e}.get(mode)
+    fn = {"live": mode_live, "multi": mode_multi, "faults": mode_faults, "nosub": mode_nosub,
+          "e2e": mode_e2e}.get(mode)
     if not fn:
         sys.exit(__doc__)
     with tempfile.TemporaryDirectory(prefix="cdd-hil-") as d:
