@@ -10,6 +10,7 @@ Suite *suite_replay(void);
 Suite *suite_notify(void);
 Suite *suite_scenario(void);
 Suite *suite_commands(void);
+Suite *suite_rt(void);
 /* Allocation counter shared by the tests (test_alloc.c). */
 extern volatile int cdd_test_count_allocs;
 extern volatile long cdd_test_allocs;
