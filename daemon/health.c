@@ -171,15 +171,6 @@ void cdd_health_fault(cdd_health *h, int cause, int index, int64_t tick,
 	h->joint_run = 0;
 }
 
-void cdd_health_unsettle(cdd_health *h, int sensor)
-{
-	if (sensor < 0 || sensor >= h->cfg.nsensors)
-		return;
-	h->sensor_run[sensor] = 0;
-	h->sensor_valid[sensor] = 0;
-	h->sensor_reported[sensor] = 1;   /* deliberate: not a staleness event */
-}
-
 const char *cdd_state_name(int state)
 {
 	switch (state) {

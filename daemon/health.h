@@ -104,9 +104,6 @@ void cdd_health_update(cdd_health *h, const cdd_health_in *in, int64_t tick,
 void cdd_health_fault(cdd_health *h, int cause, int index, int64_t tick,
 		      cdd_health_out *out);
 
-/* Marks a sensor invalid from now (e.g. after a tare) until it has settled again. */
-void cdd_health_unsettle(cdd_health *h, int sensor);
-
 /* State name ("INIT", "RUNNING", ...) and a text for a transition's cause using the
  * joint/sensor names (names may be NULL). Not real-time (formats text). */
 const char *cdd_state_name(int state);

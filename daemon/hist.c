@@ -66,15 +66,3 @@ int64_t cdd_hist_quantile(const cdd_hist *h, double q)
 	}
 	return h->max;
 }
-
-void cdd_hist_merge(cdd_hist *dst, const cdd_hist *src)
-{
-	for (int i = 0; i < CDD_HIST_BUCKETS; i++)
-		dst->bucket[i] += src->bucket[i];
-	dst->count += src->count;
-	dst->sum += src->sum;
-	if (src->count && src->min < dst->min)
-		dst->min = src->min;
-	if (src->max > dst->max)
-		dst->max = src->max;
-}

@@ -30,9 +30,6 @@ void cdd_hist_add(cdd_hist *h, int64_t ns);
  * holds the sample of rank ceil(q*count), clamped to the exact max. 0 when empty. */
 int64_t cdd_hist_quantile(const cdd_hist *h, double q);
 
-/* Adds every sample of src to dst. */
-void cdd_hist_merge(cdd_hist *dst, const cdd_hist *src);
-
 /* Bucket index of a value and the largest value the bucket holds (for tests). */
 int cdd_hist_index(int64_t ns);
 int64_t cdd_hist_upper(int idx);

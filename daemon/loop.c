@@ -330,7 +330,7 @@ int cdd_loop_load_log(cdd_loop *L, const char *path, char *err, size_t errlen)
 			  path, (unsigned long long)L->unmapped);
 		goto out;
 	}
-	if (!sorted)   /* stable order is not needed: equal stamps keep file order rarely matters */
+	if (!sorted)   /* a merged log; qsort may swap frames with equal stamps */
 		qsort(frames, n, sizeof(cd_frame), cmp_frames);
 	free((void *)L->log);
 	L->log = frames;

@@ -179,8 +179,6 @@ int cdd_loop_load_log(cdd_loop *L, const char *path, char *err, size_t errlen);
  * the buses; offline: takes the log frames with t_ns up to the tick time. RT-safe. */
 void cdd_loop_tick(cdd_loop *L, int64_t t_ns, int64_t mono_ns);
 
-/* Applies pending commands from the command ring (called inside cdd_loop_tick). */
-
 /* Real-time setup for the calling thread: mlockall, stack prefault, CPU affinity,
  * SCHED_FIFO. A failure is a warning written to report unless cfg->rt.require,
  * then -EPERM. Sets rt_active / mem_locked. Not real-time. */

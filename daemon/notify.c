@@ -48,10 +48,3 @@ int cdd_notify_stopping(const char *status)
 	snprintf(buf, sizeof buf, "STOPPING=1\nSTATUS=%s", status ? status : "stopping");
 	return sd_notify(0, buf);
 }
-
-int cdd_notify_status(const char *status)
-{
-	char buf[256];
-	snprintf(buf, sizeof buf, "STATUS=%s", status ? status : "");
-	return sd_notify(0, buf);
-}

@@ -32,7 +32,4 @@ int cdd_notify_poll(cdd_notify *n, int64_t now_ns, uint64_t tick);
 /* Sends STOPPING=1 with a STATUS= line. */
 int cdd_notify_stopping(const char *status);
 
-/* Sends STATUS=<text>. */
-int cdd_notify_status(const char *status);
-
 #endif
