@@ -430,6 +430,12 @@ static uint32_t bias_affected(const cdd_loop *L, int target)
 	return m;
 }
 
+/* "At rest" for the start-up auto bias (ft_bias) or a commanded tare (commands). */
+static double tare_max_qd(const cdd_loop *L, int64_t seq)
+{
+	return seq == CDD_SEQ_AUTO ? L->cfg->ft_bias.max_qd : L->cfg->commands.tare_max_qd;
+}
+
 /* A joint residual above the limit means an external force somewhere: no tare. */
 static int joint_residual_high(const cdd_loop *L)
 {
@@ -461,7 +467,7 @@ static void apply_commands(cdd_loop *L, cdd_record *rec)
 			rec->cmd_code = CDD_CMD_EBUSY;
 		else if (L->health.state != CDD_STATE_RUNNING)
 			rec->cmd_code = CDD_CMD_ESTATE;
-		else if (moving(L, L->cfg->commands.tare_max_qd))
+		else if (moving(L, tare_max_qd(L, c->seq)))
 			rec->cmd_code = CDD_CMD_EMOVING;
 		else if (L->prev_contacts_sig & ~bias_affected(L, c->sensor))
 			rec->cmd_code = CDD_CMD_ECONTACT;
@@ -498,7 +504,7 @@ static void tare_step(cdd_loop *L, cdd_record *rec)
 {
 	if (L->tare_sensor < 0)
 		return;
-	if (moving(L, L->cfg->commands.tare_max_qd) || L->health.state != CDD_STATE_RUNNING) {
+	if (moving(L, tare_max_qd(L, L->tare_seq)) || L->health.state != CDD_STATE_RUNNING) {
 		/* Conditions broke during the window: answer and give up. */
 		if (L->tare_seq >= 0 || L->tare_seq == CDD_SEQ_AUTO) {
 			rec->cmd_seq = L->tare_seq;
