@@ -29,13 +29,16 @@ $(BIN)/bench_daemon: $(OBJ)/daemon/bench_daemon.c.o $(OBJ)/tests/unit/daemon/syn
 	    $(DAEMON_LDLIBS) $(LDLIBS)
 $(OBJ)/daemon/bench_daemon.c.o: | $(LCM_STAMP)
 BENCHES += $(BIN)/bench_daemon daemon/bench_e2e.sh
+# The end-to-end script runs these (no recipe: only their build is asked for).
+daemon/bench_e2e.sh: $(BIN)/contactd $(BIN)/contactd-sim $(BIN)/contactd-replay
 
 # Unit tests: one Check runner from tests/unit/daemon/*.c.
 DAEMON_TEST_SRCS := $(sort $(wildcard tests/unit/daemon/*.c))
 DAEMON_TEST_OBJS := $(patsubst %.c,$(OBJ)/%.c.o,$(DAEMON_TEST_SRCS))
 $(OBJ)/tests/unit/daemon/%.c.o: CFLAGS += $(DAEMON_CFLAGS) $(call pkgcflags,check)
 $(DAEMON_TEST_OBJS): | $(LCM_STAMP)
-$(BIN)/test_daemon: $(DAEMON_TEST_OBJS) $(DAEMON_LIBS) $(BIN)/contactd
+# The runner executes contactd (replay, unprivileged) and contactd-sim (scenarios).
+$(BIN)/test_daemon: $(DAEMON_TEST_OBJS) $(DAEMON_LIBS) $(BIN)/contactd $(BIN)/contactd-sim
 	@mkdir -p $(@D)
 	$(CXX) $(LDFLAGS) -o $@ $(DAEMON_TEST_OBJS) $(DAEMON_LDLIBS) $(call pkglibs,check) $(LDLIBS)
 ifneq ($(DAEMON_TEST_SRCS),)
