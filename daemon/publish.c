@@ -577,8 +577,14 @@ int cdd_pub_consume(cdd_pub *P)
 			publish_contacts(P, r);
 		if (r->cmd_seq >= 0 && r->cmd_kind != CDD_CMD_SET_OFFSET)
 			answer(P, r->t_ns, r->cmd_seq, r->cmd_code == CDD_CMD_OK, cmd_reason(r->cmd_code));
-		if (r->cmd_seq == CDD_SEQ_AUTO && r->cmd_code != CDD_CMD_OK)
-			P->auto_bias_started = false;   /* refused or interrupted: try again at rest */
+		if (r->cmd_seq == CDD_SEQ_AUTO && r->cmd_code != CDD_CMD_OK) {
+			/* Refused or interrupted: try again at rest, half a second later. */
+			P->auto_bias_started = false;
+			P->auto_retry_t_ns = r->t_ns + 500000000LL;
+			snprintf(P->log_note, sizeof P->log_note, "auto bias postponed: %s", cmd_reason(r->cmd_code));
+			if (P->verbose)
+				fprintf(stderr, "contactd: %s\n", P->log_note);
+		}
 		memcpy(&P->last, r, sizeof P->last);
 		P->have_last = true;
 		if (P->last_status_t_ns == INT64_MIN || r->t_ns - P->last_status_t_ns >= P->status_period_ns) {
@@ -586,7 +592,8 @@ int cdd_pub_consume(cdd_pub *P)
 			P->last_status_t_ns = r->t_ns;
 		}
 		/* Start-up auto bias: once the daemon is RUNNING and the robot is at rest. */
-		if (P->auto_bias_pending && !P->auto_bias_started && r->state == CDD_STATE_RUNNING) {
+		if (P->auto_bias_pending && !P->auto_bias_started && r->state == CDD_STATE_RUNNING &&
+		    r->t_ns >= P->auto_retry_t_ns) {
 			int still = 1;
 			for (int j = 0; j < P->L->njoints; j++)
 				if (fabs(r->in.qd[j]) > P->cfg->ft_bias.max_qd)

@@ -55,6 +55,7 @@ typedef struct {
 	bool auto_bias_pending;     /* start-up auto bias requested, not done yet */
 	bool auto_bias_started;
 	int auto_bias_left;         /* sensors still to receive their offset */
+	int64_t auto_retry_t_ns;    /* no new attempt before this record time */
 	char log_note[512];         /* last non-RT warning (auto bias, tare), for stderr */
 	bool verbose;
 } cdd_pub;
