@@ -20,6 +20,7 @@ import json
 import os
 import subprocess
 import sys
+import time
 
 import numpy as np
 
@@ -32,7 +33,17 @@ CHILDREN = {"base_ft": ["ui_ft", "ee_ft"], "ui_ft": [], "ee_ft": []}
 
 
 def run(cmd):
-    r = subprocess.run(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    # Several developers may share one build tree: a binary being relinked
+    # at this moment cannot be executed (EACCES/ETXTBSY); wait for it.
+    for attempt in range(20):
+        try:
+            r = subprocess.run(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+            break
+        except OSError as e:
+            if attempt == 19:
+                raise
+            print(f"  ({cmd[0]}: {e.strerror}; retrying)", file=sys.stderr)
+            time.sleep(1)
     if r.returncode != 0:
         sys.exit(f"{' '.join(cmd)} failed ({r.returncode}):\n{r.stderr}")
     return r.stderr
