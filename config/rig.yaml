@@ -77,6 +77,8 @@ contact:
   joints:                # joint-residual significance, N·m (N for prismatic);
     default: 2.0         # an actuated joint's name overrides it for that joint
   graze_chord: 0.002     # m: a shorter chord through the geometry flags GRAZING
+  probe_offset: 0.001    # m: the line is re-tried shifted sideways by this much;
+  probe_spread: 0.005    # m: if its entry then moves more (or it misses): GRAZING
   ccd_tolerance: 1.0e-5  # m: libccd bisection bracket
   engine: auto           # closed form for primitives, libccd for meshes
 

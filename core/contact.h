@@ -23,8 +23,11 @@
  *                             exit_point = last exit, where  exit_point
  *                             a pulling force would act
  *      oblique / tangential   first entry; a nearly tangent  LOCALIZED|GRAZING
- *                             line crosses a short chord     when chord <
- *                                                            graze_chord
+ *                             line crosses a short chord,    when chord <
+ *                             or runs along the surface: the graze_chord or
+ *                             point then moves far (or the   spread >
+ *                             line misses) when the line is  probe_spread
+ *                             shifted by probe_offset
  *      line misses geometry   no point (not snapped)         LINE_MISSES
  *      m·f̂ beyond tolerance   no point: no single pure       NOT_PURE_FORCE
  *                             force explains the wrench
@@ -51,8 +54,9 @@ extern "C" {
 #define CD_CONTACT_NOT_PURE_FORCE  (1u << 2) /* |m·f̂| > moment_tol: no point */
 #define CD_CONTACT_NO_FORCE        (1u << 3) /* |f| < min_force: no line of action */
 #define CD_CONTACT_LINE_MISSES     (1u << 4) /* the line misses every shape of the segment */
-#define CD_CONTACT_GRAZING         (1u << 5) /* chord inside the geometry < graze_chord:
-                                                the point is ill-conditioned along the line */
+#define CD_CONTACT_GRAZING         (1u << 5) /* chord inside the geometry < graze_chord, or
+                                                spread > probe_spread: the point is
+                                                ill-conditioned (nearly tangent line) */
 #define CD_CONTACT_JOINT_CHECKED   (1u << 6) /* the joint-residual check was made */
 #define CD_CONTACT_JOINT_MISMATCH  (1u << 7) /* ... and disagrees with the chosen link */
 #define CD_CONTACT_NO_GEOMETRY     (1u << 8) /* the segment has no collision shapes */
@@ -72,6 +76,11 @@ typedef struct {
     double point_link[3];     /* the same point in the link frame, m */
     double alpha;             /* line parameter of the point, m */
     double chord;             /* length of the line inside the geometry from the entry, m */
+    /* Largest move of the entry point when the line is shifted sideways by
+     * probe_offset (four ways), m: an uncertainty of the point for a line
+     * known to that accuracy. INFINITY when a shifted line misses; -1 when
+     * not computed (probe off, or over 64 candidate shapes). */
+    double spread;
     int exit_link;            /* link where the line leaves the geometry last, -1 if none */
     double exit_point[3];     /* that point, base frame: the contact if the force pulls */
     double force[3];          /* the contact force, base frame, N (= wrench f) */

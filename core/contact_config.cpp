@@ -259,6 +259,8 @@ extern "C" void cd_contact_config_defaults(cd_contact_config *cfg, int nsegments
     for (int j = 0; j < CD_CONTACT_MAX_JOINTS; j++)
         cfg->joint_threshold[j] = 2.0;
     cfg->graze_chord = 0.002;
+    cfg->probe_offset = 0.001;
+    cfg->probe_spread = 0.005;
     cfg->ccd_tolerance = 1e-5;
     cfg->engine = CD_CONTACT_ENGINE_AUTO;
 }
@@ -300,6 +302,17 @@ extern "C" int cd_contact_config_parse(const struct cd_model *m, const char *yam
                 return expect_map(p, v, "contact.joints");
             } else if (is_scalar(k, "graze_chord")) {
                 return get_positive(p, v, "contact.graze_chord", "m", &cfg.graze_chord);
+            } else if (is_scalar(k, "probe_offset")) {
+                if (get_number(p, v, "contact.probe_offset", &cfg.probe_offset))
+                    return p.rc;
+                if (cfg.probe_offset < 0 || cfg.probe_offset > 0.05) {
+                    char d[100];
+                    describe(v, d, sizeof d);
+                    return failf(p, CD_EPARSE, v, "key 'contact.probe_offset': expected 0 (off) to 0.05 m, got %s", d);
+                }
+                return 0;
+            } else if (is_scalar(k, "probe_spread")) {
+                return get_positive(p, v, "contact.probe_spread", "m", &cfg.probe_spread);
             } else if (is_scalar(k, "ccd_tolerance")) {
                 if (get_positive(p, v, "contact.ccd_tolerance", "m", &cfg.ccd_tolerance))
                     return p.rc;
@@ -327,8 +340,8 @@ extern "C" int cd_contact_config_parse(const struct cd_model *m, const char *yam
             snprintf(key, sizeof key, "contact.%.*s", (int)std::min<size_t>(k->data.scalar.length, 64),
                      (const char *)k->data.scalar.value);
             return failf(p, CD_EPARSE, k,
-                         "key '%s': expected one of defaults, segments, joints, graze_chord, ccd_tolerance, "
-                         "engine, got an unknown key",
+                         "key '%s': expected one of defaults, segments, joints, graze_chord, probe_offset, "
+                         "probe_spread, ccd_tolerance, engine, got an unknown key",
                          key);
         }))
         return p.rc;

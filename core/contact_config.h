@@ -20,6 +20,9 @@
  *       default: 2.0
  *       panda_joint7: 1.0
  *     graze_chord: 0.002     # m: chord below it ⇒ GRAZING
+ *     probe_offset: 0.001    # m: the line is also shifted sideways by this much
+ *                            #    (4 ways); 0 turns the probe off
+ *     probe_spread: 0.005    # m: a shifted entry moving more (or missing) ⇒ GRAZING
  *     ccd_tolerance: 1.0e-5  # m: libccd bisection bracket
  *     engine: auto           # auto | closed_form | ccd (auto: closed form for
  *                            # primitives, libccd for meshes)
@@ -61,6 +64,8 @@ typedef struct {
     int njoints;                                       /* = cd_model_joint_count */
     double joint_threshold[CD_CONTACT_MAX_JOINTS];     /* by joint index */
     double graze_chord;                                /* m */
+    double probe_offset;                               /* m, 0 = no probe */
+    double probe_spread;                               /* m */
     double ccd_tolerance;                              /* m */
     int engine;                                        /* CD_CONTACT_ENGINE_* */
 } cd_contact_config;

@@ -371,7 +371,7 @@ bool intersect_closed_form(const Shape &s, const Vec3 &o, const Vec3 &d, Interva
 }
 
 bool intersect_ccd(const Shape &s, const Vec3 &o, const Vec3 &d, double tol, CcdAlgo algo,
-                   Interval *iv, int *ntests)
+                   Interval *iv, int *ntests, bool entry_only)
 {
     /* Bracket: the line inside a sphere 10 % + 1 mm larger than the
      * bounding sphere, so both ends are strictly outside the shape and the
@@ -403,6 +403,12 @@ bool intersect_ccd(const Shape &s, const Vec3 &o, const Vec3 &d, double tol, Ccd
             lo = mid;
     }
     double entry = hi;
+    if (entry_only) {
+        iv->in = iv->out = entry;
+        if (ntests)
+            *ntests = q.calls;
+        return true;
+    }
     /* Exit: largest a with [a, b.out] touching, searched from the entry. */
     g.b = o + b.out * d;
     lo = entry;

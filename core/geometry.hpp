@@ -108,17 +108,19 @@ bool intersect_closed_form(const Shape &s, const Vec3 &o, const Vec3 &d, Interva
  * tolerance allows). Works for every kind. Allocation-free: uses only
  * ccdGJKIntersect / ccdMPRIntersect. Returns false when the line misses.
  * *ntests, when not NULL, receives the number of libccd calls made.
+ * entry_only: skip the exit bisection (iv->out is then set to iv->in).
  */
 bool intersect_ccd(const Shape &s, const Vec3 &o, const Vec3 &d, double tol, CcdAlgo algo,
-                   Interval *iv, int *ntests = nullptr);
+                   Interval *iv, int *ntests = nullptr, bool entry_only = false);
 
 /* Query with the engine chosen for the shape (s.engine); tol is
  * used by the libccd path only (always MPR). */
-inline bool intersect(const Shape &s, const Vec3 &o, const Vec3 &d, double tol, Interval *iv)
+inline bool intersect(const Shape &s, const Vec3 &o, const Vec3 &d, double tol, Interval *iv,
+                      bool entry_only = false)
 {
     if (s.engine == Engine::ClosedForm && s.kind != CD_SHAPE_MESH)
         return intersect_closed_form(s, o, d, iv);
-    return intersect_ccd(s, o, d, tol, CcdAlgo::Mpr, iv);
+    return intersect_ccd(s, o, d, tol, CcdAlgo::Mpr, iv, nullptr, entry_only);
 }
 
 /* Support point of the shape (inflated by kTouchTol) in direction dir

@@ -59,6 +59,14 @@ struct Hit {
     int lg; /* index into Model::links */
 };
 
+/* A shape the shifted lines of the probe may reach: the line and the two
+ * shift directions in its frame. */
+struct Probe {
+    Vec3 os, ds, us, vs;
+    int k;
+};
+constexpr int kMaxProbe = 64;
+
 } // namespace
 
 int build(const Desc &d, const cd_contact_config &cfg, Model *out, char *err, size_t errlen)
@@ -207,6 +215,7 @@ void localize(const Model &m, int seg, const double w[6], const PoseSource &node
     c->force_norm = F;
     c->link = c->exit_link = -1;
     c->alpha = c->chord = 0;
+    c->spread = -1;
     c->moment_along_force = F > 0 ? mo.dot(f) / F : 0;
     /* A non-finite wrench has no line (cd_step refuses non-finite input, so
      * this guards direct callers): reported like a missing force. */
@@ -225,23 +234,39 @@ void localize(const Model &m, int seg, const double w[6], const PoseSource &node
     const Vec3 d = f / F;
     const Vec3 x = f.cross(mo) / (F * F);
 
+    /* Two directions across the line, for the sideways probe. */
+    const double delta = m.cfg.probe_offset;
+    const Vec3 u = (std::fabs(d.x()) < 0.9 ? Vec3::UnitX() : Vec3::UnitY()).cross(d).normalized();
+    const Vec3 v = d.cross(u);
+
     Hit hits[kMaxSegmentShapes];
-    int nh = 0, best = -1, last = -1;
+    Probe cand[kMaxProbe];
+    int nh = 0, best = -1, last = -1, nc = 0;
+    bool cand_overflow = false;
     const int lg_end = m.seg_first[seg] + m.seg_count[seg];
     for (int li = m.seg_first[seg]; li < lg_end; li++) {
         const LinkGeo &g = m.links[li];
         const Pose P = link_pose(nodes, g.node, g.in_node);
-        /* Prune the link by its bounding sphere before any shape. */
+        /* Prune the link by its bounding sphere (grown by the probe offset)
+         * before any shape. */
         const Vec3 cb = P.R * g.center + P.p - x;
         const double t = cb.dot(d);
-        if (cb.squaredNorm() - t * t > g.radius * g.radius)
+        if (cb.squaredNorm() - t * t > (g.radius + delta) * (g.radius + delta))
             continue;
         const Vec3 ol = P.R.transpose() * (x - P.p), dl = P.R.transpose() * d;
+        const Vec3 ul = P.R.transpose() * u, vl = P.R.transpose() * v;
         for (int k = g.first_shape; k < g.first_shape + g.nshapes; k++) {
             const geom::Shape &sh = m.shapes[k];
             const Vec3 os = sh.R.transpose() * (ol - sh.p), ds = sh.R.transpose() * dl;
-            double a0, a1;
-            if (!geom::line_bound(sh, os, ds, &a0, &a1))
+            const Vec3 oc = os - sh.bound_center;
+            const double tc = oc.dot(ds), d2 = oc.squaredNorm() - tc * tc;
+            if (delta > 0 && d2 <= (sh.bound_radius + delta) * (sh.bound_radius + delta)) {
+                if (nc < kMaxProbe)
+                    cand[nc++] = {os, ds, sh.R.transpose() * ul, sh.R.transpose() * vl, k};
+                else
+                    cand_overflow = true;
+            }
+            if (d2 > sh.bound_radius * sh.bound_radius)
                 continue;
             geom::Interval iv;
             if (!geom::intersect(sh, os, ds, m.cfg.ccd_tolerance, &iv))
@@ -288,6 +313,37 @@ void localize(const Model &m, int seg, const double w[6], const PoseSource &node
     c->flags |= CD_CONTACT_LOCALIZED;
     if (c->chord < m.cfg.graze_chord)
         c->flags |= CD_CONTACT_GRAZING;
+
+    /* Sideways probe: the line shifted by delta four ways. Where the line
+     * runs along the surface or just touches it, the shifted entries jump
+     * (or miss): the point is then not to be trusted. */
+    if (delta > 0 && !cand_overflow) {
+        const double ptol = std::max(m.cfg.ccd_tolerance, 0.1 * delta);
+        double spread = 0;
+        for (int q = 0; q < 4 && std::isfinite(spread); q++) {
+            const double sgn = q & 1 ? -delta : delta;
+            const Vec3 shift = (q & 2 ? v : u) * sgn;
+            double amin = kInf;
+            for (int i = 0; i < nc; i++) {
+                const Probe &pc = cand[i];
+                const geom::Shape &sh = m.shapes[pc.k];
+                const Vec3 o = pc.os + (q & 2 ? pc.vs : pc.us) * sgn;
+                double a0, a1;
+                if (!geom::line_bound(sh, o, pc.ds, &a0, &a1) || a0 >= amin)
+                    continue;
+                geom::Interval iv;
+                if (geom::intersect(sh, o, pc.ds, ptol, &iv, true) && iv.in < amin)
+                    amin = iv.in;
+            }
+            if (!std::isfinite(amin))
+                spread = kInf;
+            else
+                spread = std::max(spread, (x + shift + amin * d - p).norm());
+        }
+        c->spread = spread;
+        if (!(spread <= m.cfg.probe_spread))
+            c->flags |= CD_CONTACT_GRAZING;
+    }
 }
 
 void joint_torques(const Model &m, const PoseSource &nodes, int link, const double w[6], double *tau)
@@ -398,6 +454,7 @@ void step(const Model &m, State *st, const double (*r_sensor_base)[6], const dou
                                           : 0;
             c.link = c.exit_link = -1;
             c.alpha = c.chord = 0;
+            c.spread = -1;
         }
         if (partial[s])
             c.flags |= CD_CONTACT_PARTIAL_WRENCH;

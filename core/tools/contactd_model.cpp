@@ -280,6 +280,11 @@ static int localize(cd_model *m, const std::vector<double> &q, const char *segme
         jnum(c.alpha);
         printf(",\"chord\":");
         jnum(c.chord);
+        printf(",\"spread\":");
+        if (std::isfinite(c.spread))
+            jnum(c.spread);
+        else
+            printf("null");
         printf(",\"exit_link\":");
         jstr(cd_model_link_name(m, c.exit_link));
         printf(",\"exit_point\":");

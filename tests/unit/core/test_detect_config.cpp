@@ -125,6 +125,8 @@ START_TEST(test_values)
               "    panda_joint7: 0.8\n"
               "    default: 1.5\n"
               "  graze_chord: 0.003\n"
+              "  probe_offset: 0.0005\n"
+              "  probe_spread: 0.004\n"
               "  ccd_tolerance: 2.0e-6\n"
               "  engine: ccd\n",
               &L);
@@ -147,6 +149,7 @@ START_TEST(test_values)
     for (int j = 0; j < 6; j++)
         ck_assert(c.joint_threshold[j] == 1.5);
     ck_assert(c.graze_chord == 0.003 && c.ccd_tolerance == 2e-6 && c.engine == CD_CONTACT_ENGINE_CCD);
+    ck_assert(c.probe_offset == 0.0005 && c.probe_spread == 0.004);
     for (const auto &sh : lm.shapes)
         ck_assert(sh.engine == cd::geom::Engine::Ccd);
 }
@@ -188,6 +191,8 @@ START_TEST(test_errors)
     expect_error("contact:\n  joints:\n    default: [1, 2]\n", 2, "contact.joints.default", "expected a number");
     expect_error("contact:\n  engine: gjk\n", 1, "contact.engine", "auto, closed_form or ccd, got 'gjk'");
     expect_error("contact:\n  ccd_tolerance: 0.01\n", 1, "contact.ccd_tolerance", "at most 0.001 m");
+    expect_error("contact:\n  probe_offset: -0.001\n", 1, "contact.probe_offset", "expected 0 (off) to 0.05 m");
+    expect_error("contact:\n  probe_spread: 0\n", 1, "contact.probe_spread", "positive number");
     expect_error("contact:\n  segments: [base_ft]\n", 1, "contact.segments", "expected a mapping, got a list");
     expect_error("contact: 12\n", 0, "contact", "expected a mapping, got '12'");
 }

@@ -54,8 +54,8 @@ START_TEST(test_rig_surface_points)
             s.engine = cd::geom::Engine::Ccd;
     r.pose(kQ[qi]);
     std::mt19937 g(100 + _i);
-    int nlinks = 0, total = 0;
-    double worst = 0;
+    int nlinks = 0, total = 0, flagged = 0;
+    double worst = 0, spread_max = 0;
     std::string seen;
     for (int s = 0; s < r.lm.nsegments; s++) {
         std::vector<int> shapes = r.segment_shapes(s);
@@ -99,6 +99,10 @@ START_TEST(test_rig_surface_points)
                 /* A point force leaves no moment unexplained. */
                 ck_assert(Vec3(c.moment_unexplained[0], c.moment_unexplained[1], c.moment_unexplained[2]).norm() <
                           1e-9);
+                if (c.flags & CD_CONTACT_GRAZING)
+                    flagged++;
+                else
+                    spread_max = std::max(spread_max, c.spread);
                 got++;
             }
             ck_assert_msg(got >= 5, "link %s: only %d usable surface samples", cd_model_link_name(r.m, lg.link),
@@ -112,8 +116,11 @@ START_TEST(test_rig_surface_points)
     for (const char *must : {"panda_link0", "panda_link1", "ui_handle", "panda_hand", "panda_leftfinger"})
         ck_assert_msg(seen.find(std::string(must) + " ") != std::string::npos, "%s not sampled (%s)", must,
                       seen.c_str());
-    fprintf(stderr, "rig surface points (q%d, %s): %d links, %d points, max error %.4f mm\n", qi,
-            force_ccd ? "libccd" : "closed form", nlinks, total, worst * 1e3);
+    fprintf(stderr, "rig surface points (q%d, %s): %d links, %d points, max error %.4f mm; %d flagged GRAZING, "
+            "largest unflagged spread %.2f mm\n", qi, force_ccd ? "libccd" : "closed form", nlinks, total,
+            worst * 1e3, flagged, spread_max * 1e3);
+    /* Pushes within 50° of the normal are mostly well conditioned. */
+    ck_assert_int_lt(flagged, total / 4);
 }
 END_TEST
 
@@ -289,6 +296,75 @@ START_TEST(test_tangential_force)
         }
         ck_assert_msg(found >= 1, "%s: no tangent line clear of other shapes", ln);
     }
+}
+END_TEST
+
+START_TEST(test_tangential_along_surface)
+{
+    /* A tangential force along a cylinder's generator (panda_link4's side,
+     * along its axis): the line runs along the surface, so with any error in
+     * the line it either misses or enters somewhere along that generator,
+     * centimetres from the true point. Documented answer: LINE_MISSES, or a
+     * point flagged GRAZING (the sideways probe sees the entry jump); never
+     * an unflagged point on the link. */
+    Rig r;
+    load_rig(r);
+    const double q[7] = {0.0, -0.3, 0.0, -2.0, 0.0, 1.8, 0.8};
+    r.pose(q);
+    int link = r.link_index("panda_link4"), s = cd_model_link_segment(r.m, link);
+    Pose L = r.link_pose(link);
+    std::mt19937 g(12);
+    std::normal_distribution<double> noise(0, 5e-5);
+    /* The axis direction whose line, before the point, meets no other
+     * link's shape (the other way may enter link 3 or 5 first: then that
+     * clean entry is the answer, as for any line). */
+    std::vector<int> others;
+    for (int k : r.segment_shapes(s))
+        if (r.lm.shapes[k].link != link)
+            others.push_back(k);
+    double sign = 0;
+    Vec3 pl, n_l;
+    /* Around the side (radius 0.09 at z = 0), the first generator that has
+     * such a direction. */
+    for (int a10 = 0; a10 < 36 && sign == 0; a10++) {
+        double th = a10 * M_PI / 18;
+        n_l = Vec3(std::cos(th), std::sin(th), 0);
+        pl = 0.09 * n_l;
+        for (double sg : {1.0, -1.0}) {
+            Vec3 dd = L.R * Vec3(0, 0, sg), p0 = L.R * (pl + 2e-3 * n_l) + L.p;
+            double a;
+            int kk;
+            if (!r.march_entry(others, p0, dd, -1.5, 0.0, 5e-4, &a, &kk) && !r.inside(others, p0 - 1.5 * dd, 0)) {
+                sign = sg;
+                break;
+            }
+        }
+    }
+    ck_assert_msg(sign != 0, "fixture: every generator crosses another link first both ways");
+    int grazing = 0, misses = 0;
+    for (int k = 0; k < 200; k++) {
+        Vec3 p = L.R * (pl + n_l * noise(g) + Vec3(noise(g), noise(g), 0)) + L.p;
+        Vec3 f = L.R * Vec3(0, 0, 25.0 * sign);
+        cd_contact c = locate(r, s, p, f);
+        if (c.flags & CD_CONTACT_LINE_MISSES) {
+            misses++;
+            continue;
+        }
+        ck_assert(c.flags & CD_CONTACT_LOCALIZED);
+        if (c.link == link) {
+            ck_assert_msg(c.flags & CD_CONTACT_GRAZING, "unflagged point %.1f mm from the truth, spread %g",
+                          (Vec3(c.point[0], c.point[1], c.point[2]) - p).norm() * 1e3, c.spread);
+            grazing++;
+        }
+    }
+    fprintf(stderr, "tangential along link4: %d grazing on the link, %d misses of 200\n", grazing, misses);
+    ck_assert_int_gt(grazing, 20);
+    ck_assert_int_gt(misses, 20);
+    /* An ordinary push on the same spot: small spread, no flag. */
+    cd_contact c = locate(r, s, L.R * pl + L.p, L.R * (-25.0 * n_l));
+    ck_assert(c.flags & CD_CONTACT_LOCALIZED);
+    ck_assert_msg(!(c.flags & CD_CONTACT_GRAZING), "flags 0x%x spread %g", c.flags, c.spread);
+    ck_assert(c.spread >= 0 && c.spread < 2e-3);
 }
 END_TEST
 
@@ -567,6 +643,7 @@ extern "C" Suite *suite_localize(void)
     tcase_add_test(tc, test_first_entry_wins);
     tcase_add_test(tc, test_pulling_force);
     tcase_add_test(tc, test_tangential_force);
+    tcase_add_test(tc, test_tangential_along_surface);
     tcase_add_test(tc, test_line_misses);
     tcase_add_test(tc, test_moments_and_weak_forces);
     tcase_add_test(tc, test_mesh_handle);
