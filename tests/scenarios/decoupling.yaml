@@ -4,8 +4,9 @@ description: >
   disturbance on joint 5 while the arm follows a joint trajectory from the
   minimum-condition-number configuration of the tool-centre-point Jacobian
   (cond 7.47, geometric Jacobian in m and rad, found by search) across a
-  singularity of the full 6-D Cartesian space (q5 = 0 with q6 near pi:
-  smallest singular value < 1e-6). Exact model, no noise: the observer's
+  singularity of the full 6-D Cartesian space (q5 through 0 with q6 near
+  pi, at t = 3.6 s: the smallest singular value falls to 2e-6, cond 1e6, in
+  make paper's 0.5 ms samples). Exact model, no noise: the observer's
   errors against ground truth are the method's own. The joint torque is
   internal to the arm, so the true external wrench behind every F/T sensor
   is zero throughout; only tau_ext[4] is non-zero.
