@@ -15,6 +15,7 @@
  */
 #include <errno.h>
 #include <inttypes.h>
+#include <pthread.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -26,6 +27,8 @@
 #include "daemon/loop.h"
 #include "daemon/publish.h"
 #include "tests/unit/daemon/synth.h"
+#include "lcmtypes/contactd_contacts_t.h"
+#include "lcmtypes/contactd_residual_t.h"
 
 static int64_t now_ns(clockid_t c)
 {
@@ -71,8 +74,147 @@ static void pub_drain(void *p)
 	cdd_pub_consume(p);
 }
 
+/* ---- --e2e: the daemon's threads on the host with a C subscriber ------------ */
+
+#define AGE_SLOTS 65536
+static struct { int64_t tick, age_us; } ages[AGE_SLOTS];
+static cdd_hist e2e_hist, handoff_hist;
+static _Atomic int e2e_stop;
+
+static void on_residual(const lcm_recv_buf_t *rb, const char *ch, const contactd_residual_t *m, void *u)
+{
+	(void)rb, (void)ch, (void)u;
+	ages[m->tick % AGE_SLOTS].tick = m->tick;
+	ages[m->tick % AGE_SLOTS].age_us = m->sensor_age_us[2];
+}
+
+static void on_contacts(const lcm_recv_buf_t *rb, const char *ch, const contactd_contacts_t *m, void *u)
+{
+	(void)rb, (void)ch, (void)u;
+	int64_t now_us = now_ns(CLOCK_REALTIME) / 1000;
+	if (m->ncontacts == 0)
+		return;
+	cdd_hist_add(&handoff_hist, (now_us - m->utime) * 1000);
+	if (ages[m->tick % AGE_SLOTS].tick == m->tick)
+		cdd_hist_add(&e2e_hist, (now_us - m->utime + ages[m->tick % AGE_SLOTS].age_us) * 1000);
+}
+
+static void *sub_thread(void *p)
+{
+	lcm_t *lc = p;
+	while (!atomic_load(&e2e_stop))
+		lcm_handle_timeout(lc, 20);
+	return NULL;
+}
+
+typedef struct {
+	cdd_loop *L;
+	cdd_pub *P;
+	int64_t ticks;
+} e2e_arg;
+
+static void *rt_thread(void *p)
+{
+	e2e_arg *a = p;
+	char rep[512];
+	cdd_rt_setup(a->L, rep, sizeof rep);
+	cdd_loop_run_live(a->L, a->ticks);
+	return NULL;
+}
+
+/* The daemon's LCM thread as in main.c: records handed on within ~100 us. */
+static void *pub_thread(void *p)
+{
+	e2e_arg *a = p;
+	while (!atomic_load(&e2e_stop)) {
+		if (cdd_pub_consume(a->P) == 0) {
+			struct timespec ts = { 0, 100000 };
+			nanosleep(&ts, NULL);
+		}
+	}
+	cdd_pub_consume(a->P);
+	return NULL;
+}
+
+/* Frame receive time (its stamp in the synthesized traffic) -> contact message
+ * decoded by a subscriber in another LCM instance, over udpm with ttl=0 (run it
+ * in a private network namespace). No CAN: the kernel's CAN receive path is the
+ * one part not included. The zero F/T readings of the synthesized traffic show
+ * the sensors' loads as contacts on every tick, so every tick publishes one. */
+static int run_e2e(const char *dir, double seconds)
+{
+	char err[1024];
+	const char *url = getenv("LCM_DEFAULT_URL") ? getenv("LCM_DEFAULT_URL") : CDD_DEFAULT_LCM_URL;
+	if (!strstr(url, "ttl=0")) {
+		fprintf(stderr, "bench_daemon --e2e: LCM URL must carry ttl=0\n");
+		return 1;
+	}
+	static cdd_loop L;
+	cd_frame *frames;
+	size_t nframes;
+	double rate = cd_model_rate_hz(model);
+	int64_t ticks = (int64_t)(seconds * rate);
+	synth_opts so = { .ticks = (int)(ticks + ticks / 4 + 8000), .step_tick = -1, .silent_msg = -1,
+			  .t0_ns = now_ns(CLOCK_REALTIME) + 50000000 };
+	if (synth_frames(&so, &frames, &nframes, err, sizeof err) || open_loop(&L, frames, nframes))
+		return 1;
+	lcm_t *pub = lcm_create(url), *sub = lcm_create(url);
+	if (!pub || !sub) {
+		fprintf(stderr, "bench_daemon --e2e: cannot create LCM on %s\n", url);
+		return 1;
+	}
+	cdd_pub P;
+	if (cdd_pub_init(&P, &L, pub, NULL, NULL))
+		return 1;
+	contactd_residual_t_subscribe(sub, cfg.lcm.ch_residual, on_residual, NULL);
+	contactd_contacts_t_subscribe(sub, cfg.lcm.ch_contacts, on_contacts, NULL);
+	cdd_hist_reset(&e2e_hist);
+	cdd_hist_reset(&handoff_hist);
+	e2e_arg a = { &L, &P, ticks };
+	pthread_t ts, tp, tr;
+	pthread_create(&ts, NULL, sub_thread, sub);
+	pthread_create(&tp, NULL, pub_thread, &a);
+	pthread_create(&tr, NULL, rt_thread, &a);
+	pthread_join(tr, NULL);
+	struct timespec w = { 0, 200000000 };
+	nanosleep(&w, NULL);
+	atomic_store(&e2e_stop, 1);
+	pthread_join(tp, NULL);
+	pthread_join(ts, NULL);
+	printf("end-to-end on the host (frame receive stamp -> contact message decoded by a subscriber, "
+	       "udpm ttl=0 loopback, %" PRIu64 " messages): p50 %.1f us, p99 %.1f us, p99.9 %.1f us, max %.1f us\n",
+	       e2e_hist.count, cdd_hist_quantile(&e2e_hist, 0.5) / 1e3, cdd_hist_quantile(&e2e_hist, 0.99) / 1e3,
+	       cdd_hist_quantile(&e2e_hist, 0.999) / 1e3, e2e_hist.max / 1e3);
+	printf("  of which tick -> subscriber: p50 %.1f us, p99 %.1f us; ring drops %" PRIu64 ", overruns %" PRIu64 "\n",
+	       cdd_hist_quantile(&handoff_hist, 0.5) / 1e3, cdd_hist_quantile(&handoff_hist, 0.99) / 1e3,
+	       cdd_ring_drops(&L.ring), L.overruns);
+	char path[4096];
+	snprintf(path, sizeof path, "%s/daemon_e2e_host.json", dir);
+	FILE *f = fopen(path, "w");
+	if (f) {
+		fprintf(f, "{\"where\":\"host, no CAN (synthesized frames), udpm ttl=0 loopback\",\"messages\":%" PRIu64
+			",\"e2e_p50_us\":%.2f,\"e2e_p99_us\":%.2f,\"e2e_p999_us\":%.2f,\"e2e_max_us\":%.2f,"
+			"\"tick_to_subscriber_p50_us\":%.2f,\"tick_to_subscriber_p99_us\":%.2f,\"ring_drops\":%" PRIu64 "}\n",
+			e2e_hist.count, cdd_hist_quantile(&e2e_hist, 0.5) / 1e3, cdd_hist_quantile(&e2e_hist, 0.99) / 1e3,
+			cdd_hist_quantile(&e2e_hist, 0.999) / 1e3, e2e_hist.max / 1e3,
+			cdd_hist_quantile(&handoff_hist, 0.5) / 1e3, cdd_hist_quantile(&handoff_hist, 0.99) / 1e3,
+			cdd_ring_drops(&L.ring));
+		fclose(f);
+		printf("wrote %s\n", path);
+	}
+	cdd_pub_free(&P);
+	lcm_destroy(sub);
+	lcm_destroy(pub);
+	cdd_loop_free(&L);
+	free(frames);
+	return e2e_hist.count > 0 ? 0 : 1;
+}
+
 int main(int argc, char **argv)
 {
+	bool e2e = argc > 1 && !strcmp(argv[1], "--e2e");
+	if (e2e)
+		argv++, argc--;
 	const char *dir = argc > 1 ? argv[1] : "build/bench";
 	double seconds = getenv("BENCH_SECONDS") ? atof(getenv("BENCH_SECONDS")) : 10.0;
 	char err[1024];
@@ -81,6 +223,8 @@ int main(int argc, char **argv)
 		fprintf(stderr, "bench_daemon: %s\n", err);
 		return 1;
 	}
+	if (e2e)
+		return run_e2e(dir, seconds < 5 ? seconds : 5);
 	double rate = cd_model_rate_hz(model);
 	int live_ticks = (int)(seconds * rate);
 

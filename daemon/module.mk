@@ -30,7 +30,7 @@ $(BIN)/bench_daemon: $(OBJ)/daemon/bench_daemon.c.o $(OBJ)/tests/unit/daemon/syn
 $(OBJ)/daemon/bench_daemon.c.o: | $(LCM_STAMP)
 BENCHES += $(BIN)/bench_daemon daemon/bench_e2e.sh
 # The end-to-end script runs these (no recipe: only their build is asked for).
-daemon/bench_e2e.sh: $(BIN)/contactd $(BIN)/contactd-sim $(BIN)/contactd-replay
+daemon/bench_e2e.sh: $(BIN)/contactd $(BIN)/contactd-sim $(BIN)/contactd-replay $(BIN)/bench_daemon
 
 # Unit tests: one Check runner from tests/unit/daemon/*.c.
 DAEMON_TEST_SRCS := $(sort $(wildcard tests/unit/daemon/*.c))
