@@ -19,10 +19,12 @@ $(BIN)/contactd-replay: $(OBJ)/tests/sim/replay.c.o $(LIB)/libcontactd_drivers.a
 	@mkdir -p $(@D)
 	$(CC) $(LDFLAGS) -o $@ $^ $(LDLIBS)
 
-# The runner also calls contactd-replay (dry run) and the cantools check.
-$(BIN)/test_sim: $(OBJ)/tests/sim/test_sim.cpp.o $(LIB)/libcontactd_sim.a $(LIB)/libcontactd_drivers.a | $(BIN)/contactd-replay
+# The runner also calls contactd-replay (dry run) and the cantools check, and
+# links core to compare the two independent dynamics codes.
+$(BIN)/test_sim: $(OBJ)/tests/sim/test_sim.cpp.o $(LIB)/libcontactd_sim.a $(LIB)/libcontactd_drivers.a \
+                 $(LIB)/libcontactd_core.a | $(BIN)/contactd-replay
 	@mkdir -p $(@D)
-	$(CXX) $(LDFLAGS) -o $@ $< $(SIM_LDLIBS) $(call pkglibs,check) $(LDLIBS)
+	$(CXX) $(LDFLAGS) -o $@ $< $(SIM_LDLIBS) $(SIM_CORE_LDLIBS) $(call pkglibs,check) $(LDLIBS)
 
 BINS         += $(LIB)/libcontactd_sim.a $(BIN)/contactd-sim $(BIN)/contactd-replay
 INSTALL_BINS += $(BIN)/contactd-replay

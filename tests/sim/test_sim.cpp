@@ -12,9 +12,11 @@
 #include <iterator>
 #include <sys/wait.h>
 #include <functional>
+#include <random>
 #include <string>
 
 #include "tests/sim/sim.hpp"
+#include "core/contactd_core.h"
 #include "tests/sim/can_out.hpp"
 #include "tests/sim/sim_io.hpp"
 
@@ -628,6 +630,55 @@ START_TEST(replayer_dry_run_and_errors) {
 }
 END_TEST
 
+// ---- the simulator's model against core's, two independent codes ----------
+
+START_TEST(core_model_agrees) {
+  // M(q) and g(q) from core's composite-rigid-body inspection functions,
+  // and at rest each sensor's n̄ (the wrench it must carry), against the
+  // simulator's own CRBA and Newton-Euler on the same rig: the two share
+  // only the URDF and the configuration.
+  Rig rig = Rig::load(RIG);
+  Model sm = rig.build();
+  cd_model* cm = nullptr;
+  char err[512];
+  ck_assert_msg(cd_model_load(RIG, &cm, err, sizeof err) == 0, "%s", err);
+  cd_ws* ws = cd_ws_new(cm);
+  const int n = sm.ndof(), ns = (int)sm.sensors().size();
+  ck_assert_int_eq(cd_model_joint_count(cm), n);
+  ck_assert_int_eq(cd_model_sensor_count(cm), ns);
+  std::mt19937_64 rng(7);
+  std::uniform_real_distribution<double> U(-1.5, 1.5);
+  double worst_m = 0, worst_g = 0, worst_s = 0;
+  for (int trial = 0; trial < 20; trial++) {
+    VecX q(n);
+    for (int j = 0; j < n; j++) q[j] = U(rng);
+    std::vector<double> M(n * n), g(n), nbar(cd_model_coord_count(cm));
+    ck_assert_int_eq(cd_mass_matrix(cm, ws, q.data(), M.data()), 0);
+    ck_assert_int_eq(cd_gravity(cm, ws, q.data(), g.data()), 0);
+    std::vector<double> zero(n, 0.0);
+    ck_assert_int_eq(cd_nbar(cm, ws, q.data(), zero.data(), nbar.data()), 0);
+    MatX Ms = sm.mass_matrix(q);
+    std::vector<Vec6> f;
+    VecX gs = sm.rnea(q, VecX::Zero(n), VecX::Zero(n), nullptr, true, &f);
+    for (int i = 0; i < n; i++) {
+      worst_g = std::max(worst_g, std::fabs(g[i] - gs[i]));
+      for (int j = 0; j < n; j++) worst_m = std::max(worst_m, std::fabs(M[i * n + j] - Ms(i, j)));
+    }
+    for (int si = 0; si < ns; si++) {
+      int c0 = cd_model_sensor_coord(cm, si);
+      for (int c = 0; c < 6; c++) worst_s = std::max(worst_s, std::fabs(nbar[c0 + c] - f[sm.sensors()[si].body][c]));
+    }
+  }
+  printf("core vs simulator over 20 random poses: |dM| %.2e, |dg| %.2e N m, |d n_sensor| %.2e\n", worst_m, worst_g,
+         worst_s);
+  ck_assert_msg(worst_m < 1e-10, "mass matrices differ by %g", worst_m);
+  ck_assert_msg(worst_g < 1e-9, "gravity torques differ by %g N m", worst_g);
+  ck_assert_msg(worst_s < 1e-9, "static sensor wrenches differ by %g", worst_s);
+  cd_ws_free(ws);
+  cd_model_free(cm);
+}
+END_TEST
+
 // ---- configuration errors --------------------------------------------------
 
 static std::string load_error(const std::string& text) {
@@ -674,6 +725,7 @@ int main() {
   tcase_add_test(tc, sensor_models);
   tcase_add_test(tc, scenario_contacts_on_surfaces);
   tcase_add_test(tc, replayer_dry_run_and_errors);
+  tcase_add_test(tc, core_model_agrees);
   suite_add_tcase(s, tc);
   SRunner* sr = srunner_create(s);
   srunner_run_all(sr, CK_NORMAL);
