@@ -8,9 +8,9 @@ PATH=/usr/local/sbin:/usr/local/bin:/usr/sbin:/usr/bin:/sbin:/bin
 export PATH
 mount -t proc proc /proc
 mount -t sysfs sys /sys
-mount -t tmpfs tmp /tmp
-# The host's /dev seen through hostfs is only its static skeleton: give the
-# kernel its own, with the links bash's process substitution needs.
+# /tmp stays the host's: the repository may live there. The host's /dev seen
+# through hostfs is only its static skeleton: give the kernel its own, with
+# the links bash's process substitution needs.
 mountpoint -q /dev || mount -t devtmpfs dev /dev
 ln -sf /proc/self/fd /dev/fd
 ln -sf /proc/self/fd/0 /dev/stdin
