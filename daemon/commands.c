@@ -58,11 +58,27 @@ int cdd_commands_handle(cdd_commands *C, const contactd_command_t *m, int64_t t_
 			c.sensor = (int8_t)s;
 		}
 	} else if (!strcmp(name, "set_thresholds")) {
-		/* The core's detection thresholds are fixed at load time (contact:
-		 * section); there is no run-time setter to call. */
-		cdd_pub_ack(P, t_ns, m->seq, client, name, false,
-			    "refused: not supported: thresholds are set in the contact: section of the configuration");
-		return 1;
+		c.kind = CDD_CMD_THRESHOLDS;
+		int s = -1;
+		for (int i = 0; m->target && i < cd_model_segment_count(P->model); i++)
+			if (!strcmp(cd_model_segment_name(P->model, i), m->target))
+				s = i;
+		if (s < 0) {
+			char why[160];
+			snprintf(why, sizeof why, "refused: unknown segment '%.60s'", m->target ? m->target : "");
+			cdd_pub_ack(P, t_ns, m->seq, client, name, false, why);
+			return 1;
+		}
+		const double *v = m->params;
+		if (m->nparams != 4 || !isfinite(v[0]) || !isfinite(v[1]) || !isfinite(v[2]) ||
+		    !isfinite(v[3]) || !(v[0] > v[1] && v[1] >= 0) || !(v[2] > v[3] && v[3] >= 0)) {
+			cdd_pub_ack(P, t_ns, m->seq, client, name, false,
+				    "refused: expected params [force_on, force_off, moment_on, moment_off] "
+				    "with on > off >= 0 (N, N m)");
+			return 1;
+		}
+		c.sensor = (int8_t)s;
+		memcpy(c.offset, v, 4 * sizeof(double));
 	} else {
 		char why[160];
 		snprintf(why, sizeof why, "refused: unknown command '%.40s' (tare, reset_observer, set_thresholds)", name);

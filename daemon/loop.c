@@ -480,6 +480,11 @@ static void apply_commands(cdd_loop *L, cdd_record *rec)
 			rec->cmd_seq = -1;   /* answered when the window closes */
 		}
 		break;
+	case CDD_CMD_THRESHOLDS:
+		if (cd_ws_set_contact_thresholds(L->ws, c->sensor, c->offset[0], c->offset[1],
+						 c->offset[2], c->offset[3]) != 0)
+			rec->cmd_code = CDD_CMD_EINVAL;
+		break;
 	case CDD_CMD_SET_OFFSET:
 		if (c->sensor >= 0 && c->sensor < L->nsensors) {
 			memcpy(L->offset[c->sensor], c->offset, sizeof L->offset[0]);

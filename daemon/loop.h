@@ -66,7 +66,7 @@ typedef struct {
 
 /* Commands from the LCM thread to the loop (through a second SPSC ring). */
 #define CDD_SEQ_AUTO (-2)   /* seq of the start-up auto-bias tare */
-enum { CDD_CMD_RESET = 1, CDD_CMD_TARE = 2, CDD_CMD_SET_OFFSET = 3 };
+enum { CDD_CMD_RESET = 1, CDD_CMD_TARE = 2, CDD_CMD_SET_OFFSET = 3, CDD_CMD_THRESHOLDS = 4 };
 enum {
 	CDD_CMD_OK = 0,
 	CDD_CMD_EMOVING = 1,    /* refused: robot moving */
@@ -81,8 +81,9 @@ enum {
 typedef struct {
 	int64_t seq;
 	int8_t kind;
-	int8_t sensor;          /* -1: all */
-	double offset[6];       /* CDD_CMD_SET_OFFSET: device-frame correction added */
+	int8_t sensor;          /* -1: all (CDD_CMD_THRESHOLDS: the segment) */
+	double offset[6];       /* CDD_CMD_SET_OFFSET: device-frame correction added;
+	                           CDD_CMD_THRESHOLDS: force_on, force_off, moment_on, moment_off */
 } cdd_command;
 
 /* A tare result the non-RT side turns into an offset (bias = mean - expected). */

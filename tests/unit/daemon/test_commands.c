@@ -1,7 +1,8 @@
 /* The command channel, offline and in process: each command answered by exactly
  * one ack with its seq and client, refusals with their reason (disabled, unknown,
- * not RUNNING, moving, external force, unknown sensor, unsupported), and a tare
- * that does what it says (the residual of a sensor reading zero returns to zero). */
+ * not RUNNING, moving, external force, unknown sensor or segment, bad thresholds),
+ * a tare that does what it says (the residual of a sensor reading zero returns to
+ * zero) and thresholds that do (a contact below the new levels is released). */
 #include <limits.h>
 #include <math.h>
 #include <stdio.h>
@@ -127,6 +128,21 @@ static void expect_ack(int64_t seq, int ok, const char *reason_part)
 		      reason, reason_part);
 }
 
+static void send_thresholds(int64_t seq, const char *segment, double fon, double foff, double mon,
+			    double moff)
+{
+	double p[4] = { fon, foff, mon, moff };
+	contactd_command_t m;
+	memset(&m, 0, sizeof m);
+	m.seq = seq;
+	m.client = (char *)"test";
+	m.command = (char *)"set_thresholds";
+	m.target = (char *)segment;
+	m.nparams = 4;
+	m.params = p;
+	cdd_commands_handle(&C, &m, L.log[0].t_ns + 125000LL * L.tick);
+}
+
 static void stop(void)
 {
 	cdd_pub_free(&P);
@@ -161,13 +177,13 @@ START_TEST(t_refusals_and_reset)
 	run_to(100);
 	expect_ack(10, 0, "not RUNNING");
 	send_cmd(11, "tare", "nosuch_ft");
-	send_cmd(12, "set_thresholds", "ee_ft");
+	send_cmd(12, "set_thresholds", "ee_ft");   /* no params */
 	send_cmd(13, "dance", "");
 	send_cmd(-4, "tare", "");
 	send_cmd(15, "reset_observer", "ee_ft");
 	run_to(110);
 	expect_ack(11, 0, "unknown sensor 'nosuch_ft'");
-	expect_ack(12, 0, "not supported");
+	expect_ack(12, 0, "expected params [force_on, force_off, moment_on, moment_off]");
 	expect_ack(13, 0, "unknown command 'dance'");
 	expect_ack(-4, 0, "seq must be >= 0");
 	expect_ack(15, 0, "takes no target");
@@ -233,6 +249,31 @@ START_TEST(t_tare_zeroes_the_residual)
 }
 END_TEST
 
+START_TEST(t_thresholds)
+{
+	write_config(1);
+	synth_opts o = { .ticks = 4000, .step_tick = -1, .silent_msg = -1 };
+	start(&o);
+	run_to(2000);
+	/* Zero F/T readings: every segment shows its load as a contact. */
+	ck_assert_uint_eq(L.prev_contacts_sig & 1u, 1u);
+	send_thresholds(40, "base_ft", 5.0, 6.0, 1.0, 0.5);      /* off above on */
+	send_thresholds(41, "nosuch", 10, 5, 1, 0.5);
+	send_thresholds(42, "base_ft", 5000.0, 4000.0, 3000.0, 2000.0);
+	run_to(2010);
+	expect_ack(40, 0, "on > off >= 0");
+	expect_ack(41, 0, "unknown segment 'nosuch'");
+	expect_ack(42, 1, "ok");
+	double t[4];
+	ck_assert_int_eq(cd_ws_contact_thresholds(L.ws, 0, t), 0);
+	ck_assert(t[0] == 5000.0 && t[1] == 4000.0 && t[2] == 3000.0 && t[3] == 2000.0);
+	/* Far above the base segment's wrench: its contact is released. */
+	run_to(3500);
+	ck_assert_uint_eq(L.prev_contacts_sig & 1u, 0u);
+	stop();
+}
+END_TEST
+
 Suite *suite_commands(void)
 {
 	Suite *s = suite_create("commands");
@@ -241,6 +282,7 @@ Suite *suite_commands(void)
 	tcase_add_test(tc, t_refusals_and_reset);
 	tcase_add_test(tc, t_moving_refused);
 	tcase_add_test(tc, t_tare_zeroes_the_residual);
+	tcase_add_test(tc, t_thresholds);
 	tcase_set_timeout(tc, 60);
 	suite_add_tcase(s, tc);
 	return s;
