@@ -27,7 +27,11 @@
  *                             or runs along the surface: the graze_chord or
  *                             point then moves far (or the   spread >
  *                             line misses) when the line is  probe_spread
- *                             shifted by probe_offset
+ *                             shifted by probe_offset; if
+ *                             the line enters another shape
+ *                             cleanly first, that entry is
+ *                             the answer (the wrench alone
+ *                             cannot tell them apart)
  *      line misses geometry   no point (not snapped)         LINE_MISSES
  *      m·f̂ beyond tolerance   no point: no single pure       NOT_PURE_FORCE
  *                             force explains the wrench
