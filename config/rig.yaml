@@ -49,8 +49,13 @@ observer:
   gain_sensors: 50
   # Optional per-coordinate overrides: a joint name with a number, or a sensor
   # name with one number (all its coordinates) or a list of 6 (ft6) / 1 (torque1).
+  # Keep every sensor of one tree at the same gain: a segment's wrench is the
+  # difference of its sensor's residual and its children's, and filters of
+  # different bandwidth leave a transient in that difference at every contact
+  # change. Joint gains are free: the wrist's smaller torque sensors are
+  # noisier, so joint 7 is filtered harder.
   gains:
-    ee_ft: [60, 60, 60, 60, 60, 60]
+    panda_joint7: 40
 
 # Contact isolation, detection and localization (core/contact_config.h).
 # Detection per segment (segment = sensor name): |f| above force_on or the
