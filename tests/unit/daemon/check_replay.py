@@ -1,14 +1,14 @@
 #!/usr/bin/env python3
 """Offline replay of a simulated scenario against its ground truth, tick by tick.
 
-  check_replay.py OUT.jsonl TRUTH.jsonl [SENSOR=GAIN ...]
+  check_replay.py OUT.jsonl TRUTH.jsonl [SENSOR=GAIN ...] [joints=K1,K2,...]
 
 The log's tick k is the truth's tick k (offline mode ticks from the first frame
 at the nominal period). References, computed here from the truth alone:
   - residuals: the true external wrench behind every sensor and the true external
     joint torques, passed through the observer's first-order filter with the
-    configured gain K (exact discrete step response exp(-K dt)); joints K=50/s,
-    sensors K=50/s unless SENSOR=GAIN says otherwise;
+    configured gain K (exact discrete step response exp(-K dt)), given on the
+    command line from the model (50/s where not given);
   - contacts: for every segment the truth touches, its link and point; nothing
     before the true onset; every tick of the steady contact localized.
 Prints the measured errors and detection delays; exits 1 on a violation.
@@ -17,10 +17,13 @@ import json, math, sys
 
 out, truth_path = sys.argv[1:3]
 gains = {"base_ft": 50.0, "ui_ft": 50.0, "ee_ft": 50.0}
+K_JOINT, DT = [50.0] * 7, 1.0 / 8000
 for a in sys.argv[3:]:
     k, v = a.split("=")
-    gains[k] = float(v)
-K_JOINT, DT = 50.0, 1.0 / 8000
+    if k == "joints":
+        K_JOINT = [float(x) for x in v.split(",")]
+    else:
+        gains[k] = float(v)
 res, con = {}, {}
 for line in open(out):
     o = json.loads(line)
@@ -47,7 +50,7 @@ def check(cond, what):
 
 sensors = list(truth[0]["sensors"])
 alpha = {s: 1 - math.exp(-gains[s] * DT) for s in sensors}
-a_j = 1 - math.exp(-K_JOINT * DT)
+a_j = [1 - math.exp(-k * DT) for k in K_JOINT]
 ys = {s: [0.0] * 6 for s in sensors}
 yj = [0.0] * 7
 err_f = {s: 0.0 for s in sensors}
@@ -65,7 +68,7 @@ for t in truth:
     for s in sensors:
         x = t["sensors"][s]["ext"]
         ys[s] = [ys[s][i] + alpha[s] * (x[i] - ys[s][i]) for i in range(6)]
-    yj = [yj[i] + a_j * (t["tau_ext"][i] - yj[i]) for i in range(7)]
+    yj = [yj[i] + a_j[i] * (t["tau_ext"][i] - yj[i]) for i in range(7)]
 check(compared > 0.9 * len(truth), "residuals compared on %d of %d ticks" % (compared, len(truth)))
 for s in sensors:
     check(err_f[s] < TOL_F[s], "%s force residual vs filtered truth: max error %.4f N (< %g)" %

@@ -270,7 +270,7 @@ START_TEST(t_silence_degraded_fault)
 	ck_assert(fabs(cap.rj[2490][2] - 5.0) < 0.01);
 	int k1 = (int)cap.tr[2].tick;
 	ck_assert(fabs(cap.rj[k1][2]) < 0.05);
-	ck_assert(fabs(cap.rj[k1 + 800][2] - 5.0 * (1 - exp(-50.0 * 0.1))) < 0.05);
+	ck_assert(fabs(cap.rj[k1 + 800][2] - 5.0 * (1 - exp(-cd_model_gain(model, 2) * 0.1))) < 0.05);
 	close_loop();
 }
 END_TEST
