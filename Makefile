@@ -3,7 +3,8 @@
 # lists below; this file holds only the shared rules.
 #
 #   make            build everything
-#   make test       unit tests (Check, one runner per layer), then HIL tests on vcan
+#   make test       unit tests (Check, one runner per layer), the install check,
+#                   then HIL tests on vcan
 #   make bench      benchmarks (figures printed and written to build/bench/)
 #   make install    PREFIX=/usr/local DESTDIR=
 #   make clean
@@ -86,6 +87,11 @@ deps:
 unit: $(UNIT_RUNNERS)
 	@scripts/run-unit.sh $(UNIT_RUNNERS)
 
+# make install into a scratch DESTDIR, checked file by file.
+.PHONY: check-install
+check-install: all
+	tests/install/check.sh
+
 .PHONY: hil
 hil: all
 	tests/hil/run.sh
@@ -97,6 +103,7 @@ test:
 	scripts/install-deps.sh
 	$(MAKE) -j$(JOBS) all
 	$(MAKE) unit
+	$(MAKE) check-install
 	$(MAKE) hil
 
 # The README's first command: the main job on the reference rig.
@@ -118,12 +125,19 @@ fuzz: $(FUZZERS)
 	  mkdir -p $(BUILD)/fuzz/$$(basename $$f); \
 	  $$f -max_total_time=$(FUZZ_SECONDS) $(BUILD)/fuzz/$$(basename $$f) tests/fuzz/corpus/$$(basename $$f); done
 
+# The reference rig goes to PREFIX/share/contactd (the daemon's default) and,
+# as an example to edit, to /etc/contactd with the URDF and DBC beside it so
+# its relative paths resolve there too.
+RIG_FILES := config/rig.urdf config/rig.dbc config/rig.yaml config/rig-protocol.md config/LICENSE.panda
+
 .PHONY: install
 install: $(INSTALL_BINS)
-	install -d $(DESTDIR)$(PREFIX)/bin $(DESTDIR)$(PREFIX)/lib/systemd/system $(DESTDIR)$(PREFIX)/share/contactd $(DESTDIR)/etc/contactd
+	install -d $(DESTDIR)$(PREFIX)/bin $(DESTDIR)$(PREFIX)/lib/systemd/system \
+	           $(DESTDIR)$(PREFIX)/share/contactd $(DESTDIR)/etc/contactd
 	install -m 755 $(INSTALL_BINS) $(DESTDIR)$(PREFIX)/bin/
-	install -m 644 config/rig.urdf config/rig.dbc config/rig.yaml $(DESTDIR)$(PREFIX)/share/contactd/
+	install -m 644 $(RIG_FILES) $(DESTDIR)$(PREFIX)/share/contactd/
 	install -m 644 config/rig.yaml $(DESTDIR)/etc/contactd/contactd.yaml.example
+	install -m 644 config/rig.urdf config/rig.dbc $(DESTDIR)/etc/contactd/
 	sed 's|@PREFIX@|$(PREFIX)|g' config/contactd.service > $(DESTDIR)$(PREFIX)/lib/systemd/system/contactd.service
 	chmod 644 $(DESTDIR)$(PREFIX)/lib/systemd/system/contactd.service
 
