@@ -30,8 +30,9 @@ static void usage(FILE *f)
 {
 	fputs("usage: contactd [--config FILE] [--check] [--quiet]\n"
 	      "       contactd [--config FILE] --replay LOG [--output OUT.jsonl] [--lcm-log OUT.lcm]\n"
-	      "  --config FILE   configuration (default: config/rig.yaml of this build, or\n"
-	      "                  PREFIX/share/contactd/rig.yaml; $CONTACTD_CONFIG overrides)\n"
+	      "  --config FILE   configuration (default: $CONTACTD_CONFIG, else config/rig.yaml\n"
+	      "                  of this build tree, else /etc/contactd/contactd.yaml, else\n"
+	      "                  PREFIX/share/contactd/rig.yaml)\n"
 	      "  --check         validate the configuration and bus loads, then exit\n"
 	      "  --replay LOG    offline: process a candump log through the same loop, as fast\n"
 	      "                  as possible, timed by the log's timestamps (no CAN, no root)\n"
