@@ -157,9 +157,12 @@ def stop_daemon(p, d):
         print("contactd stopped %.3f s after SIGTERM (bed timing)" % (time.monotonic() - t))
     except subprocess.TimeoutExpired:
         # Say where it hangs before killing it.
-        subprocess.run(["gdb", "-p", str(p.pid), "-batch", "-ex", "thread apply all bt"],
-                       stdout=open(os.path.join(d, "hang.txt"), "w"), stderr=subprocess.STDOUT)
-        print(open(os.path.join(d, "hang.txt")).read()[-6000:])
+        try:
+            subprocess.run(["gdb", "-p", str(p.pid), "-batch", "-ex", "thread apply all bt"],
+                           stdout=open(os.path.join(d, "hang.txt"), "w"), stderr=subprocess.STDOUT)
+            print(open(os.path.join(d, "hang.txt")).read()[-6000:])
+        except OSError:
+            print("contactd hangs on SIGTERM (install gdb to see where)")
         p.kill()
         rc = "killed"
     err = open(os.path.join(d, "contactd.err")).read()
