@@ -91,7 +91,7 @@ static void *lcm_thread(void *p)
 		if (n == 0) {
 			int64_t t = now_ns(CLOCK_REALTIME);
 			if (t - a->P->last_status_t_ns >= 3 * a->P->status_period_ns) {
-				cdd_pub_status(a->P, t, false);
+				cdd_pub_status(a->P, t, CDD_STATUS_PERIODIC);
 				a->P->last_status_t_ns = t;
 			}
 		}
@@ -134,7 +134,7 @@ static int run_replay(cdd_loop *L, const char *log, const char *out, const char 
 	int64_t w0 = now_ns(CLOCK_MONOTONIC);
 	cdd_loop_run_offline(L, drain_offline, &P);
 	int64_t w1 = now_ns(CLOCK_MONOTONIC);
-	cdd_pub_status(&P, P.have_last ? P.last.t_ns + (int64_t)L->period_ns : 0, true);
+	cdd_pub_status(&P, P.have_last ? P.last.t_ns + (int64_t)L->period_ns : 0, CDD_STATUS_FINAL);
 	if (!quiet)
 		fprintf(stderr, "contactd: replayed %zu frames in %" PRId64 " ticks (%.3f s of log) in %.3f s: "
 			"%.0f ticks/s; %" PRIu64 " residual messages, final state %s, %" PRIu64 " unmapped frames\n",
@@ -244,7 +244,7 @@ static int run_live(cdd_loop *L, bool quiet)
 stop_lcm:
 	atomic_store(&la.stop, 1);
 	pthread_join(lt, NULL);
-	cdd_pub_status(&P, now_ns(CLOCK_REALTIME), true);
+	cdd_pub_status(&P, now_ns(CLOCK_REALTIME), CDD_STATUS_FINAL);
 	lcm_handle_timeout(lcm, 0);
 	if (!quiet)
 		fprintf(stderr, "contactd: stopped after %" PRId64 " ticks; %" PRIu64 " overruns, "

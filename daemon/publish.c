@@ -308,8 +308,9 @@ static void publish_contacts(cdd_pub *P, const cdd_record *r)
 	fputs("]}\n", f);
 }
 
-void cdd_pub_status(cdd_pub *P, int64_t t_ns, bool final)
+void cdd_pub_status(cdd_pub *P, int64_t t_ns, cdd_status_kind kind)
 {
+	const bool final = kind == CDD_STATUS_FINAL;
 	const cdd_loop *L = P->L;
 	const cdd_record *r = &P->last;
 	int nb = L->nbuses, ns = L->nsensors;
@@ -346,7 +347,7 @@ void cdd_pub_status(cdd_pub *P, int64_t t_ns, bool final)
 	m.cause = final ? (char *)"shutdown" : P->cause;
 	m.transition_tick = P->transition_tick;
 	m.transitions = P->transitions + (final ? 1 : 0);
-	m.is_transition = final;
+	m.is_transition = kind != CDD_STATUS_PERIODIC;
 	m.rate_hz = L->rate_hz;
 	m.realtime = L->rt_active;
 	m.memory_locked = L->mem_locked;
@@ -422,7 +423,7 @@ static void publish_transition(cdd_pub *P, const cdd_record *r)
 		fprintf(stderr, "contactd: %s -> %s at tick %" PRId64 ": %s\n", cdd_state_name(r->tr.from),
 			cdd_state_name(r->tr.to), r->tick, P->cause);
 	/* The status message carries the transition at once, not at the next 10 Hz slot. */
-	cdd_pub_status(P, r->t_ns, false);
+	cdd_pub_status(P, r->t_ns, CDD_STATUS_TRANSITION);
 	P->last_status_t_ns = r->t_ns;
 }
 
@@ -588,7 +589,7 @@ int cdd_pub_consume(cdd_pub *P)
 		memcpy(&P->last, r, sizeof P->last);
 		P->have_last = true;
 		if (P->last_status_t_ns == INT64_MIN || r->t_ns - P->last_status_t_ns >= P->status_period_ns) {
-			cdd_pub_status(P, r->t_ns, false);
+			cdd_pub_status(P, r->t_ns, CDD_STATUS_PERIODIC);
 			P->last_status_t_ns = r->t_ns;
 		}
 		/* Start-up auto bias: once the daemon is RUNNING and the robot is at rest. */

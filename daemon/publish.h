@@ -67,9 +67,12 @@ void cdd_pub_free(cdd_pub *P);
 /* Consumes every queued record (and tare result). Returns the number of records. */
 int cdd_pub_consume(cdd_pub *P);
 
-/* Publishes a status message now (final = the STOPPED status at shutdown), with
- * utime t_ns (frames' clock). */
-void cdd_pub_status(cdd_pub *P, int64_t t_ns, bool final);
+/* Why a status message is sent; status_t.is_transition is true for the last two. */
+typedef enum { CDD_STATUS_PERIODIC, CDD_STATUS_TRANSITION, CDD_STATUS_FINAL } cdd_status_kind;
+
+/* Publishes a status message now, with utime t_ns (frames' clock). FINAL is
+ * the STOPPED status at shutdown. */
+void cdd_pub_status(cdd_pub *P, int64_t t_ns, cdd_status_kind kind);
 
 /* Subscribes to the command channel (live, cfg->commands any value: a disabled
  * channel answers every command with a refusal). Returns 0 or -EIO. */

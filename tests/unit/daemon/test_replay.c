@@ -284,7 +284,7 @@ static void run_publish(const char *log, const char *jsonl, const char *lcmlog)
 	cdd_pub P;
 	ck_assert_int_eq(cdd_pub_init(&P, &L, NULL, el, jf), 0);
 	cdd_loop_run_offline(&L, pub_drain, &P);
-	cdd_pub_status(&P, P.last.t_ns, true);
+	cdd_pub_status(&P, P.last.t_ns, CDD_STATUS_FINAL);
 	ck_assert_uint_eq(P.publish_errors, 0);
 	cdd_pub_free(&P);
 	fclose(jf);
@@ -339,7 +339,17 @@ START_TEST(t_deterministic_outputs)
 	/* Every tick after INIT publishes residuals (decimation 1). */
 	ck_assert_int_ge(nres, 2900);
 	ck_assert_int_ge(nstat, 5);
-	ck_assert_int_eq(ntrans, 1);    /* the final STOPPED status */
+	/* One status per health transition (the JSON-lines output lists them
+	 * independently), plus the final STOPPED status. */
+	FILE *jf = fopen("/tmp/cdd-det1.jsonl", "r");
+	ck_assert_ptr_nonnull(jf);
+	char line[8192];
+	int njson_trans = 0;
+	while (fgets(line, sizeof line, jf))
+		njson_trans += strstr(line, "\"type\":\"transition\"") != NULL;
+	fclose(jf);
+	ck_assert_int_ge(njson_trans, 2);   /* INIT -> RUNNING, RUNNING -> DEGRADED at least */
+	ck_assert_int_eq(ntrans, njson_trans + 1);
 }
 END_TEST
 
