@@ -48,8 +48,9 @@ live_ok=0
 if [ "${DEMO_LIVE:-1}" != 0 ]; then
   step "3/5: live: contactd at 8 kHz on vcan0..vcan3, contactd-monitor, contactd-replay"
   rm -f "$out/live.lcm"
-  if scripts/can-env.sh tools/demo/live.sh "$scen" "$out"; then live_ok=1
-  else echo "demo: the live part failed (see above)"; fi
+  scripts/can-env.sh tools/demo/live.sh "$scen" "$out" || echo "demo: the live part failed (see above)"
+  if [ -s "$out/live.lcm" ]; then live_ok=1
+  else echo "demo: the live run recorded no LCM messages (lcm-logger got no CPU): no live figures"; fi
 else
   step "3/5: live part skipped (DEMO_LIVE=0)"
 fi
@@ -80,4 +81,8 @@ if [ $live_ok = 1 ] && [ -s "$out/live.lcm" ]; then
 fi
 echo
 echo "demo: done. Plots: $(ls "$out"/plots-*/*.png 2>/dev/null | tr '\n' ' ')"
-echo "demo: summaries: $out/summary-offline.json${live_ok:+ $out/summary-live.json}; LCM logs: $out/offline.lcm $out/live.lcm"
+if [ $live_ok = 1 ]; then
+  echo "demo: summaries: $out/summary-offline.json $out/summary-live.json; LCM logs: $out/offline.lcm $out/live.lcm"
+else
+  echo "demo: summary: $out/summary-offline.json; LCM log: $out/offline.lcm"
+fi

@@ -10,14 +10,42 @@ scen=$1 out=$2
 mkdir -p "$out"
 url=${LCM_DEFAULT_URL:?LCM_DEFAULT_URL must be set by the CAN environment}
 pids=()
-cleanup() { for p in "${pids[@]}"; do kill "$p" 2>/dev/null; done; }
+cleanup() { for p in "${pids[@]}"; do kill -KILL "$p" 2>/dev/null; done; }
 trap cleanup EXIT
+# Stops PID with SIGNAL and waits at most SECONDS for it (a loop that cannot
+# keep its rate can starve its own shutdown on a one-CPU machine): 0 if it
+# ended by itself, 1 if it had to be killed.
+stop_within() {
+  local pid=$1 sig=$2 secs=$3 i
+  kill -"$sig" "$pid" 2>/dev/null || return 0
+  for i in $(seq $((secs * 10))); do
+    kill -0 "$pid" 2>/dev/null || { wait "$pid" 2>/dev/null; return 0; }
+    sleep 0.1
+  done
+  kill -KILL "$pid" 2>/dev/null; wait "$pid" 2>/dev/null
+  return 1
+}
+
+# In the user-mode kernel every process shares one slow virtual CPU: a SCHED_FIFO
+# loop that cannot finish its ticks in time would starve the kernel's own packet
+# processing (softirqs), the replayer and the LCM tools, and nothing would move.
+# There the daemon runs the same configuration with rt.priority 0 (ordinary
+# scheduling), and says so; on a host with vcan it runs config/rig.yaml as is.
+config=config/rig.yaml
+if [ "${CONTACTD_CANENV:-}" = uml ]; then
+  config=$out/rig-live.yaml
+  sed -e "s|^  urdf: rig.urdf|  urdf: $PWD/config/rig.urdf|" -e "s|^dbc: rig.dbc|dbc: $PWD/config/rig.dbc|" \
+      -e '/^rt:/,/^[a-z]/s/^  priority: *[0-9]*/  priority: 0/' config/rig.yaml > "$config"
+  echo "demo: user-mode kernel: contactd runs with rt.priority 0 (no SCHED_FIFO) from $config"
+  build/bin/contactd --config "$config" --check > /dev/null 2> "$out/check.err" ||
+    { echo "demo: $config is not valid:"; cat "$out/check.err"; exit 1; }
+fi
 
 lcm-logger -q -f --lcm-url="$url" "$out/live.lcm" &
 pids+=($!)
 logger_pid=$!
 
-build/bin/contactd --config config/rig.yaml 2> "$out/contactd.err" &
+build/bin/contactd --config "$config" 2> "$out/contactd.err" &
 pids+=($!)
 daemon_pid=$!
 for _ in $(seq 100); do
@@ -40,8 +68,16 @@ sleep 0.3
 # (the replayer starved by an overrunning loop) is stopped and reported, not waited for.
 span=$(awk 'NR==1{gsub(/[()]/,"",$1); a=$1} END{gsub(/[()]/,"",$1); printf "%d", ($1-a)*3+10}' "$scen/can.log")
 rm -f "$out/replay-timing.json"
-echo "demo: replaying $scen/can.log onto vcan0..vcan3 (time limit ${span} s)"
-timeout -s INT "$span" build/bin/contactd-replay "$scen/can.log" --rt 70 --json "$out/replay-timing.json" 2> "$out/replay.err"
+# The replayer stands in for the robot's hubs, which do not wait for the host's
+# CPU: it runs above the daemon's SCHED_FIFO priority (rt.priority).
+prio=$(sed -n '/^rt:/,/^[a-z]/s/^ *priority: *\([0-9]*\).*/\1/p' config/rig.yaml | head -1)
+rprio=$(( ${prio:-80} < 98 ? ${prio:-80} + 10 : 99 ))
+[ "$rprio" -gt 99 ] && rprio=99
+rt_args=(--rt "$rprio")
+# (in the user-mode kernel everything shares the CPU on equal terms)
+[ "${CONTACTD_CANENV:-}" = uml ] && { rt_args=(); rprio="none"; }
+echo "demo: replaying $scen/can.log onto vcan0..vcan3 (SCHED_FIFO $rprio, time limit ${span} s)"
+timeout -s INT -k 5 "$span" build/bin/contactd-replay "$scen/can.log" "${rt_args[@]}" --json "$out/replay-timing.json" 2> "$out/replay.err"
 rc=$?
 sed 's/^/  /' "$out/replay.err"
 if [ $rc -eq 124 ]; then
@@ -51,15 +87,15 @@ elif [ $rc -ne 0 ]; then
   echo "demo: contactd-replay failed (exit $rc)"; exit 1
 fi
 sleep 0.6
-kill $monitor_pid 2>/dev/null; wait $monitor_pid 2>/dev/null
+stop_within $monitor_pid TERM 5
 echo "demo: the daemon's state at the end:"
-build/bin/contactd-monitor --config config/rig.yaml --once --timeout 3 | sed 's/^/  /'
+timeout -k 2 10 build/bin/contactd-monitor --config config/rig.yaml --once --timeout 3 | sed 's/^/  /'
 
-kill -TERM $daemon_pid
-wait $daemon_pid
-drc=$?
+rc=0
+if ! stop_within $daemon_pid TERM 10; then
+  echo "demo: contactd did not stop within 10 s of SIGTERM and was killed"; rc=1
+fi
 sleep 0.3
-kill -INT $logger_pid 2>/dev/null; wait $logger_pid 2>/dev/null
+stop_within $logger_pid INT 5 || echo "demo: lcm-logger had to be killed"
 tail -n 3 "$out/contactd.err" | sed 's/^/  /'
-[ $drc -eq 0 ] || { echo "demo: contactd exited with status $drc"; exit 1; }
-exit 0
+exit $rc
