@@ -265,6 +265,21 @@ def main():
                   "links": sorted(e["links"])} for key, e in eps.items() if key not in used]
 
     health = live_health(a.log, a.timing, ch["status"]) if a.timing else None
+    if health is not None and not health["ok"]:
+        # A loop that overran cannot be aligned with the simulation by tick, so
+        # a truth table would be noise: say what was seen instead.
+        print(f"contacts seen{(' (' + a.label + ')') if a.label else ''}, not aligned with the truth:")
+        for key, e in sorted(eps.items(), key=lambda kv: kv[0][1]):
+            links = ", ".join(f"{l or '(no point)'} x{n}" for l, n in sorted(e["links"].items()))
+            print(f"  {e['segment']:8s} from tick {e['onset']}: {links}")
+        if not eps:
+            print("  none")
+        if a.json:
+            with open(a.json, "w") as fh:
+                json.dump({"label": a.label, "offset": a.offset, "health": health, "aligned": False,
+                           "episodes": [{"segment": e["segment"], "onset_tick": e["onset"], "links": e["links"]}
+                                        for e in eps.values()], "contacts_messages": nmsg}, fh, indent=1)
+        return 0
 
     title = f"contacts found against the truth{(' (' + a.label + ')') if a.label else ''}"
     print(title)
