@@ -119,13 +119,14 @@ def bed_config(d):
 
     Inside the user-mode kernel the loop and the replayer wake up with
     millisecond jitter (timing belongs to the host, DESIGN 4), so the rig's
-    375 us limit would flag healthy buses as stale (stalls of 20-50 ms occur);
-    100 ms keeps the health logic under test while a silent bus (over a second of
-    wall time here, the replay runs slower than real time) is still caught."""
+    375 us limit would flag healthy buses as stale (stalls of 20-50 ms are
+    common, and of more than 100 ms were seen); 250 ms keeps the health logic
+    under test while the faults injected below (a bus silent for 500 ms of log
+    time, a bus down for 800 ms) are still caught."""
     path = os.path.join(d, "rig.yaml")
     with open("config/rig.yaml") as f, open(path, "w") as g:
         for line in f:
-            line = line.replace("max_age_us: 375", "max_age_us: 100000")
+            line = line.replace("max_age_us: 375", "max_age_us: 250000")
             # Every 8th tick's residuals (1 kHz): LCM syscalls are costly in the bed.
             line = line.replace("residual_decimation: 1 ", "residual_decimation: 8 ")
             # The bed's kernel is uniprocessor and its system calls slow: a
@@ -333,7 +334,7 @@ def drop_window(src, dst, iface, t_from, t_to):
 def mode_faults(d):
     sc = scenario("contact_ee", d)
     log = os.path.join(d, "silent.log")
-    drop_window(os.path.join(sc, "can.log"), log, "vcan3", 0.30, 0.45)
+    drop_window(os.path.join(sc, "can.log"), log, "vcan3", 0.20, 0.70)
     sub = Sub()
     nt = Notify(d)
     p = start_daemon(d, nt)
@@ -352,7 +353,7 @@ def mode_faults(d):
     subprocess.run(["cangen", "vcan2", "-I", "120", "-L", "8", "-g", "0", "-n", "2000"], check=True)
     # Bus down and up while the replay keeps sending.
     subprocess.run(["ip", "link", "set", "vcan1", "down"], check=True)
-    time.sleep(0.3)
+    time.sleep(0.8)
     subprocess.run(["ip", "link", "set", "vcan1", "up"], check=True)
     rp.wait()
     time.sleep(0.5)
@@ -366,8 +367,11 @@ def mode_faults(d):
         return
     seen = states_seen(sub)
     print("states:", seen)
-    check(any(s == "DEGRADED" and "sensor" in c and "stale" in c for s, c in seen),
-          "DEGRADED with a stale sensor named while vcan3 is silent")
+    # vcan3 carries ui_ft and ee_ft. If the bed's jitter puts the daemon in
+    # FAULT meanwhile (a joint bus late), DEGRADED follows on leaving FAULT with
+    # the sensor named "not valid" instead of "stale": either names it.
+    check(any(s == "DEGRADED" and ("sensor ui_ft" in c or "sensor ee_ft" in c) for s, c in seen),
+          "DEGRADED naming a sensor of vcan3 while vcan3 is silent")
     i = next((k for k, (s, c) in enumerate(seen) if s == "DEGRADED"), None)
     check(i is not None and any(s == "RUNNING" and ("valid again" in c or c.endswith("observer reset"))
                                 for s, c in seen[i:]),
