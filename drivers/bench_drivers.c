@@ -20,6 +20,7 @@
 
 #include "drivers/can_bus.h"
 #include "drivers/devices.h"
+#include "tests/common/rig_devset.h"
 
 static int64_t now_ns(void)
 {
@@ -41,45 +42,6 @@ static void pct(int64_t *v, size_t n, double *med, double *p99)
 	*p99 = (double)v[(size_t)(0.99 * (double)(n - 1))];
 }
 
-static int rig_devset(const cd_dbc *db, cd_devset **ds, char *err, size_t errsz)
-{
-	cd_joint_config j[7];
-	static const char *jm[7] = {"BASE_HUB", "SHOULDER_HUB", "SHOULDER_HUB", "SHOULDER_HUB",
-	                            "WRIST_HUB", "WRIST_HUB", "WRIST_HUB"};
-	static const char *js[7] = {"BASE_SEQ", "SHOULDER_SEQ", "SHOULDER_SEQ", "SHOULDER_SEQ",
-	                            "WRIST_SEQ", "WRIST_SEQ", "WRIST_SEQ"};
-	memset(j, 0, sizeof j);
-	for (int k = 0; k < 7; k++) {
-		snprintf(j[k].name, sizeof j[k].name, "panda_joint%d", k + 1);
-		cd_sig_cfg *c[3] = {&j[k].pos, &j[k].vel, &j[k].tau};
-		const char *suf[3] = {"POS", "VEL", "TAU"};
-		for (int i = 0; i < 3; i++) {
-			snprintf(c[i]->message, CD_NAME_MAX, "%s", jm[k]);
-			snprintf(c[i]->signal, CD_NAME_MAX, "J%d_%s", k + 1, suf[i]);
-			c[i]->max_age_ns = 375000;
-		}
-		snprintf(j[k].seq.message, CD_NAME_MAX, "%s", jm[k]);
-		snprintf(j[k].seq.signal, CD_NAME_MAX, "%s", js[k]);
-	}
-	cd_ft_config f[3];
-	memset(f, 0, sizeof f);
-	static const char *fn[3] = {"base_ft", "ee_ft", "ui_ft"}, *fp[3] = {"BASE_FT", "EE_FT", "UI_FT"},
-	                  *fm[3] = {"BASE_HUB", "TOOL_HUB", "TOOL_HUB"},
-	                  *fs[3] = {"BASE_SEQ", "TOOL_SEQ", "TOOL_SEQ"};
-	for (int s = 0; s < 3; s++) {
-		snprintf(f[s].name, sizeof f[s].name, "%s", fn[s]);
-		for (int k = 0; k < 6; k++) {
-			snprintf(f[s].gauge[k].message, CD_NAME_MAX, "%s", fm[s]);
-			snprintf(f[s].gauge[k].signal, CD_NAME_MAX, "%s_G%d", fp[s], k);
-			f[s].gauge[k].max_age_ns = 375000;
-			for (int i = 0; i < 6; i++)
-				f[s].calib[k][i] = (i == k ? 1e-3 : 1e-5 * (i + 1));
-		}
-		snprintf(f[s].seq[0].message, CD_NAME_MAX, "%s", fm[s]);
-		snprintf(f[s].seq[0].signal, CD_NAME_MAX, "%s", fs[s]);
-	}
-	return cd_devset_init(ds, db, j, 7, f, 3, NULL, 0, err, errsz);
-}
 
 static void rig_frames(const cd_dbc *db, cd_frame fr[4])
 {
@@ -102,7 +64,7 @@ int main(int argc, char **argv)
 	cd_dbc db;
 	cd_devset *ds;
 	char err[256];
-	if (cd_dbc_load(&db, "config/rig.dbc", err, sizeof err) || rig_devset(&db, &ds, err, sizeof err)) {
+	if (cd_dbc_load(&db, "config/rig.dbc", err, sizeof err) || rig_devset(&db, NULL, &ds, err, sizeof err)) {
 		fprintf(stderr, "bench_drivers: %s\n", err);
 		return 1;
 	}

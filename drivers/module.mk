@@ -19,9 +19,11 @@ DRV_TEST_SRCS := $(sort $(wildcard tests/unit/drivers/*.c))
 DRV_TEST_OBJS := $(patsubst %.c,$(OBJ)/%.c.o,$(DRV_TEST_SRCS))
 $(OBJ)/tests/unit/drivers/%.c.o: CFLAGS += $(call pkgcflags,check)
 DRV_FUZZERS := $(BIN)/fuzz_dbc $(BIN)/fuzz_frame $(BIN)/fuzz_candump
-$(BIN)/test_drivers: $(DRV_TEST_OBJS) $(LIB)/libcontactd_drivers.a $(BIN)/contactd-dbc $(DRV_FUZZERS)
+# The rig's device set, shared by the runner, the HIL helper and the benchmark.
+DRV_RIG_OBJ := $(OBJ)/tests/common/rig_devset.c.o
+$(BIN)/test_drivers: $(DRV_TEST_OBJS) $(DRV_RIG_OBJ) $(LIB)/libcontactd_drivers.a $(BIN)/contactd-dbc $(DRV_FUZZERS)
 	@mkdir -p $(@D)
-	$(CC) $(LDFLAGS) -o $@ $(DRV_TEST_OBJS) $(LIB)/libcontactd_drivers.a $(call pkglibs,check) $(LDLIBS)
+	$(CC) $(LDFLAGS) -o $@ $(DRV_TEST_OBJS) $(DRV_RIG_OBJ) $(LIB)/libcontactd_drivers.a $(call pkglibs,check) $(LDLIBS)
 UNIT_RUNNERS += $(BIN)/test_drivers
 
 # libFuzzer targets, built with clang from the library sources directly so the
@@ -36,13 +38,13 @@ FUZZERS += $(DRV_FUZZERS)
 BINS    += $(DRV_FUZZERS)
 
 # HIL helper (runs inside the CAN-capable kernel).
-$(BIN)/hil/drivers_hil: $(OBJ)/tests/hil/drivers_hil.c.o $(LIB)/libcontactd_drivers.a
+$(BIN)/hil/drivers_hil: $(OBJ)/tests/hil/drivers_hil.c.o $(DRV_RIG_OBJ) $(LIB)/libcontactd_drivers.a
 	@mkdir -p $(@D)
 	$(CC) $(LDFLAGS) -o $@ $^ $(LDLIBS)
 HIL_TESTS += $(BIN)/hil/drivers_hil $(BIN)/contactd-dbc
 
 # Benchmark.
-$(BIN)/bench_drivers: $(OBJ)/drivers/bench_drivers.c.o $(LIB)/libcontactd_drivers.a
+$(BIN)/bench_drivers: $(OBJ)/drivers/bench_drivers.c.o $(DRV_RIG_OBJ) $(LIB)/libcontactd_drivers.a
 	@mkdir -p $(@D)
 	$(CC) $(LDFLAGS) -o $@ $^ $(LDLIBS)
 BENCHES += $(BIN)/bench_drivers
