@@ -71,15 +71,23 @@ START_TEST(t_replay_without_root)
 	ck_assert_msg(synth_log("/tmp/cdd-nobody.log", &o, err, sizeof err) == 0, "%s", err);
 	ck_assert_int_eq(chmod("/tmp/cdd-nobody.log", 0644), 0);
 	unlink("/tmp/cdd-nobody.jsonl");
-	char cwd[4096];
-	ck_assert_ptr_nonnull(getcwd(cwd, sizeof cwd));
+	/* The checkout may sit in a directory nobody cannot enter (mktemp -d is
+	 * 0700): give the unprivileged run its own world-readable copy of the
+	 * binary and the rig. */
+	char dir[] = "/tmp/cdd-nobody.XXXXXX";
+	ck_assert_ptr_nonnull(mkdtemp(dir));
+	ck_assert_int_eq(chmod(dir, 0755), 0);
+	char cmd[512];
+	snprintf(cmd, sizeof cmd, "cp build/bin/contactd config/rig.yaml config/rig.urdf config/rig.dbc %s/ && "
+		 "chmod a+rX %s/*", dir, dir);
+	ck_assert_int_eq(system(cmd), 0);
 	fflush(NULL);
 	pid_t pid = fork();
 	if (pid == 0) {
 		drop_privileges();
-		char bin[4200], cfg[4200];
-		snprintf(bin, sizeof bin, "%s/build/bin/contactd", cwd);
-		snprintf(cfg, sizeof cfg, "%s/config/rig.yaml", cwd);
+		char bin[600], cfg[600];
+		snprintf(bin, sizeof bin, "%s/contactd", dir);
+		snprintf(cfg, sizeof cfg, "%s/rig.yaml", dir);
 		execl(bin, bin, "--quiet", "--config", cfg, "--replay", "/tmp/cdd-nobody.log",
 		      "--output", "/tmp/cdd-nobody.jsonl", (char *)NULL);
 		_exit(91);
@@ -95,6 +103,8 @@ START_TEST(t_replay_without_root)
 		res += !strncmp(line, "{\"type\":\"residual\"", 18);
 	fclose(f);
 	ck_assert_int_gt(res, 700);
+	snprintf(cmd, sizeof cmd, "rm -rf %s", dir);
+	ck_assert_int_eq(system(cmd), 0);
 }
 END_TEST
 
