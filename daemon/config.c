@@ -13,10 +13,6 @@
 
 #include "daemon/yconf.h"
 
-#ifndef CONTACTD_PREFIX
-#define CONTACTD_PREFIX "/usr/local"
-#endif
-
 void cdd_config_warn(cdd_config *c, const char *fmt, ...)
 {
 	size_t used = strlen(c->warnings);
@@ -980,29 +976,32 @@ out:
 	return rc;
 }
 
-int cdd_config_default_path(const char *argv0, char *out, size_t len)
+int cdd_config_default_path(const char *argv0, const char *prefix, char *out, size_t len)
 {
 	const char *env = getenv("CONTACTD_CONFIG");
 	if (env && *env) {
 		snprintf(out, len, "%s", env);
 		return access(out, R_OK) == 0 ? 0 : -ENOENT;
 	}
-	/* A build tree first (build/bin/contactd -> config/rig.yaml), then the
-	 * machine's own configuration, then the installed reference rig. */
-	char exe[PATH_MAX];
+	/* A build tree first (build/bin/contactd -> config/rig.yaml), unless this
+	 * is the installed daemon (PREFIX/bin/contactd): an installed daemon
+	 * never takes a file from wherever ../../config happens to be. */
+	char exe[PATH_MAX], bin[PATH_MAX], real[PATH_MAX];
 	ssize_t n = readlink("/proc/self/exe", exe, sizeof exe - 1);
 	if (n <= 0 && argv0)
 		n = (ssize_t)snprintf(exe, sizeof exe, "%s", argv0);
 	if (n > 0) {
 		exe[n] = 0;
 		char *d = dirname(exe);
+		snprintf(bin, sizeof bin, "%s/bin", prefix);
+		bool installed = realpath(bin, real) && strcmp(real, d) == 0;
 		snprintf(out, len, "%s/../../config/rig.yaml", d);
-		if (access(out, R_OK) == 0)
+		if (!installed && access(out, R_OK) == 0)
 			return 0;
 	}
 	snprintf(out, len, "/etc/contactd/contactd.yaml");
 	if (access(out, R_OK) == 0)
 		return 0;
-	snprintf(out, len, "%s/share/contactd/rig.yaml", CONTACTD_PREFIX);
+	snprintf(out, len, "%s/share/contactd/rig.yaml", prefix);
 	return access(out, R_OK) == 0 ? 0 : -ENOENT;
 }

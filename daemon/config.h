@@ -155,9 +155,10 @@ int cdd_config_load(const char *path, cdd_config *c, char *err, size_t errlen);
 void cdd_config_defaults(cdd_config *c);
 
 /* Default configuration file: $CONTACTD_CONFIG, else config/rig.yaml of the build
- * tree the binary lives in (../../config/rig.yaml from build/bin), else
- * /etc/contactd/contactd.yaml, else PREFIX/share/contactd/rig.yaml. Writes the
- * path into out; returns 0 or -ENOENT. */
-int cdd_config_default_path(const char *argv0, char *out, size_t len);
+ * tree the binary lives in (../../config/rig.yaml from build/bin; not when it
+ * runs from prefix/bin), else /etc/contactd/contactd.yaml, else
+ * prefix/share/contactd/rig.yaml. Writes the path into out; returns 0 or
+ * -ENOENT (out then holds the last path tried). */
+int cdd_config_default_path(const char *argv0, const char *prefix, char *out, size_t len);
 
 #endif

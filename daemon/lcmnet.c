@@ -14,14 +14,16 @@
 #include <unistd.h>
 
 /* The interface the main routing table sends `group` through: the longest
- * matching prefix of /proc/net/route, lowest metric first (what the kernel
- * joins the group on; read from /proc so no netlink socket is needed). */
+ * matching prefix of the main table, lowest metric first (what the kernel
+ * joins the group on). Read from /proc/self/net/route, which stays visible
+ * under the unit's ProcSubset=pid (/proc/net does not), so neither a netlink
+ * socket nor a wider /proc is needed. */
 static int route_iface(const char *group, char *ifname, size_t len)
 {
 	struct in_addr g;
 	if (inet_pton(AF_INET, group, &g) != 1)
 		return -EINVAL;
-	FILE *f = fopen("/proc/net/route", "r");
+	FILE *f = fopen("/proc/self/net/route", "r");
 	if (!f)
 		return -errno;
 	char line[256], name[IFNAMSIZ + 1];

@@ -38,6 +38,13 @@
 
 #define CDD_EXIT_RESTART 75   /* EX_TEMPFAIL: SIGHUP, restart me with the new configuration */
 
+/* Where make install puts contactd (its default configuration is under
+ * PREFIX/share/contactd). daemon/module.mk rebuilds this file whenever PREFIX
+ * changes, so an installed daemon always looks in its own prefix. */
+#ifndef CONTACTD_PREFIX
+#define CONTACTD_PREFIX "/usr/local"
+#endif
+
 static void usage(FILE *f)
 {
 	fputs("usage: contactd [--config FILE] [--check] [--strict] [--quiet]\n"
@@ -45,7 +52,7 @@ static void usage(FILE *f)
 	      "                [--lcm-log OUT.lcm] [--commands FILE]\n"
 	      "  --config FILE   configuration (default: $CONTACTD_CONFIG, else config/rig.yaml\n"
 	      "                  of this build tree, else /etc/contactd/contactd.yaml, else\n"
-	      "                  PREFIX/share/contactd/rig.yaml)\n"
+	      "                  " CONTACTD_PREFIX "/share/contactd/rig.yaml)\n"
 	      "  --check         validate the configuration and bus loads, list what the model\n"
 	      "                  load ignored (warnings, notes), then exit\n"
 	      "  --strict        refuse a configuration whose model load gave warnings\n"
@@ -482,8 +489,9 @@ int main(int argc, char **argv)
 	}
 	char defpath[PATH_MAX];
 	if (!config) {
-		if (cdd_config_default_path(argv[0], defpath, sizeof defpath)) {
-			fprintf(stderr, "contactd: no configuration given and no default found (tried %s)\n", defpath);
+		if (cdd_config_default_path(argv[0], CONTACTD_PREFIX, defpath, sizeof defpath)) {
+			fprintf(stderr, "contactd: no configuration given and none found: neither "
+				"/etc/contactd/contactd.yaml nor %s is readable (give --config FILE)\n", defpath);
 			return 1;
 		}
 		config = defpath;

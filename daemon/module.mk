@@ -5,7 +5,7 @@ DAEMON_SRCS   := $(filter-out daemon/main.c daemon/bench_%.c,$(sort $(wildcard d
 # C++ only where the standard library does what C's cannot (numfmt.cpp: std::to_chars).
 DAEMON_CXX_SRCS := $(sort $(wildcard daemon/*.cpp))
 DAEMON_OBJS   := $(patsubst %.c,$(OBJ)/%.c.o,$(DAEMON_SRCS)) $(patsubst %.cpp,$(OBJ)/%.cpp.o,$(DAEMON_CXX_SRCS))
-DAEMON_CFLAGS := $(call pkgcflags,lcm yaml-0.1 libsystemd libsodium) -DCONTACTD_PREFIX='"$(PREFIX)"'
+DAEMON_CFLAGS := $(call pkgcflags,lcm yaml-0.1 libsystemd libsodium)
 # A program linking libcontactd_daemon.a links these after it (core is C++).
 DAEMON_LDLIBS := $(LIB)/libcontactd_daemon.a $(LIB)/libcontactd_drivers.a \
                  $(LIB)/libcontactd_core.a $(LIB)/libcontactd_lcm.a \
@@ -17,6 +17,19 @@ $(OBJ)/daemon/%.c.o: CFLAGS += $(DAEMON_CFLAGS)
 $(DAEMON_OBJS) $(OBJ)/daemon/main.c.o: | $(LCM_STAMP)
 $(LIB)/libcontactd_daemon.a: $(DAEMON_OBJS)
 ALL_OBJS += $(DAEMON_OBJS)
+
+# The prefix is compiled into main.c (the default configuration's path). The
+# stamp's content is PREFIX and it is rewritten only when PREFIX changes, so
+# `make install PREFIX=/usr` after a plain `make` rebuilds contactd for /usr
+# instead of installing one that looks in /usr/local.
+PREFIX_STAMP := $(BUILD)/prefix
+$(PREFIX_STAMP): FORCE
+	@mkdir -p $(@D)
+	@[ "$$(cat $@ 2>/dev/null)" = '$(PREFIX)' ] || echo '$(PREFIX)' > $@
+.PHONY: FORCE
+FORCE:
+$(OBJ)/daemon/main.c.o: CFLAGS += -DCONTACTD_PREFIX='"$(PREFIX)"'
+$(OBJ)/daemon/main.c.o: $(PREFIX_STAMP)
 
 $(BIN)/contactd: $(OBJ)/daemon/main.c.o $(DAEMON_LIBS)
 	@mkdir -p $(@D)
