@@ -15,6 +15,7 @@ APT_PACKAGES=(
   libsodium-dev                                      # HMAC-SHA256 of signed commands
   check
   can-utils iproute2 kmod user-mode-linux            # SocketCAN tools, the vcan test bed
+  dpkg-dev debhelper dh-python lintian mmdebstrap    # make deb, and the service test's clean Debian root
   clang libclang-rt-14-dev                           # libFuzzer targets
   python3 python3-pip
   chromium                                           # contactd-view's browser test (headless)
