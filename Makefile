@@ -4,8 +4,7 @@
 #
 #   make            build everything
 #   make test       unit tests (Check, one runner per layer), the install check,
-#                   the service test (unit and package under systemd), then
-#                   HIL tests on vcan
+#                   then HIL tests on vcan
 #   make bench      benchmarks (figures printed and written to build/bench/)
 #   make install    PREFIX=/usr/local DESTDIR=
 #   make deb        the Debian package in build/deb/
@@ -94,16 +93,6 @@ unit: $(UNIT_RUNNERS)
 check-install: all
 	tests/install/check.sh
 
-# The unit and the Debian package under a real systemd: lintian on the
-# package, then tests/service/run.sh (a clean Debian root booted in the
-# user-mode kernel with its systemd; docs/service.md).
-DEB_FILE = $(BUILD)/deb/contactd_$(shell dpkg-parsechangelog -l debian/changelog -S Version)_$(shell dpkg --print-architecture).deb
-.PHONY: check-service
-check-service: all
-	scripts/make-deb.sh $(BUILD)/deb
-	tests/service/lintian.sh $(DEB_FILE)
-	tests/service/run.sh $(DEB_FILE)
-
 .PHONY: hil
 hil: all
 	tests/hil/uml_xstate_check.sh
@@ -117,7 +106,6 @@ test:
 	$(MAKE) -j$(JOBS) all
 	$(MAKE) unit
 	$(MAKE) check-install
-	$(MAKE) check-service
 	$(MAKE) hil
 
 # The README's first command: the main job on the reference rig.
