@@ -93,6 +93,16 @@ unit: $(UNIT_RUNNERS)
 check-install: all
 	tests/install/check.sh
 
+# The unit and the Debian package under a real systemd: lintian on the
+# package, then tests/service/run.sh (a clean Debian root booted in the
+# user-mode kernel with its systemd; docs/service.md).
+DEB_FILE = $(BUILD)/deb/contactd_$(shell dpkg-parsechangelog -l debian/changelog -S Version)_$(shell dpkg --print-architecture).deb
+.PHONY: check-service
+check-service: all
+	scripts/make-deb.sh $(BUILD)/deb
+	tests/service/lintian.sh $(DEB_FILE)
+	tests/service/run.sh $(DEB_FILE)
+
 .PHONY: hil
 hil: all
 	tests/hil/uml_xstate_check.sh

@@ -18,6 +18,13 @@
 #
 # CONTACTD_CANENV_MODE=host|uml forces a mode; UML_MEM sets the kernel's memory.
 #
+# CONTACTD_CANENV_ROOT=DIR (uml mode): the kernel boots DIR as its root with
+# DIR's systemd as init instead of the host's files and can-env-init.sh (the
+# service test's Debian root, tests/service/). A unit in DIR runs
+# tests/service/bed-init.sh, which reads CANENV_REPO and CANENV_DIR from the
+# kernel command line and does what can-env-init.sh does. Never the host's
+# own root: systemd's boot would empty the host's /tmp.
+#
 # The user-mode kernel saves the vector registers of its processes in a buffer
 # of fixed size (Debian's 6.1: 2696 bytes, up to PKRU) and the host refuses
 # its writes when the host's XSAVE area is larger (AMX: 11008 bytes): it then
@@ -99,8 +106,14 @@ boot_uml() {
   fi
   # Its exit status says nothing (it can even abort while halting): the
   # result comes back through $dir/status.
-  ( "${pre[@]}" "$kernel" mem="${UML_MEM:-1536M}" rootfstype=hostfs rootflags=/ rw quiet \
-      init="$repo/scripts/can-env-init.sh" CANENV_REPO="$repo" CANENV_DIR="$dir" \
+  local root=/ init=("init=$repo/scripts/can-env-init.sh")
+  if [ -n "${CONTACTD_CANENV_ROOT:-}" ]; then
+    root=$CONTACTD_CANENV_ROOT
+    init=(init=/lib/systemd/systemd systemd.unit=multi-user.target systemd.firstboot=off
+          systemd.show_status=false)
+  fi
+  ( "${pre[@]}" "$kernel" mem="${UML_MEM:-1536M}" rootfstype=hostfs rootflags="$root" rw quiet \
+      "${init[@]}" CANENV_REPO="$repo" CANENV_DIR="$dir" \
       con=null con0=fd:0,fd:1 < /dev/null > "$dir/console" 2>&1 ) 2>>"$dir/console" &
   kpid=$!
   tail -n +1 -f --pid=$kpid "$dir/log" &
@@ -110,6 +123,11 @@ boot_uml() {
 }
 
 mode=${CONTACTD_CANENV_MODE:-}
+if [ -n "${CONTACTD_CANENV_ROOT:-}" ]; then
+  [ "$(cd "$CONTACTD_CANENV_ROOT" 2>/dev/null && pwd -P)" != / ] && [ -x "$CONTACTD_CANENV_ROOT/lib/systemd/systemd" ] ||
+    { echo "can-env: CONTACTD_CANENV_ROOT=$CONTACTD_CANENV_ROOT is not a root with systemd (and never the host's /)" >&2; exit 1; }
+  mode=uml
+fi
 if [ -z "$mode" ]; then
   if host_has_vcan; then mode=host
   elif [ -n "$(uml_kernel)" ] && [ -n "$(ls /usr/lib/uml/modules 2>/dev/null)" ]; then mode=uml

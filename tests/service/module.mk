@@ -1,0 +1,9 @@
+# tests/service/: contactd's unit and package under a real systemd (the
+# user-mode kernel booted on a clean Debian root, tests/service/run.sh).
+# The one program of its own: the thread staller for the watchdog check.
+
+$(BIN)/service/stall-thread: $(OBJ)/tests/service/stall_thread.c.o
+	@mkdir -p $(@D)
+	$(CC) $(LDFLAGS) -o $@ $<
+BINS += $(BIN)/service/stall-thread
+ALL_OBJS += $(OBJ)/tests/service/stall_thread.c.o
