@@ -24,6 +24,7 @@ export SYSTEMD_PAGER= SYSTEMD_COLORS=0
 pass=0 fail=0
 ok()  { pass=$((pass+1)); echo "service: ok: $1"; }
 bad() { fail=$((fail+1)); echo "service: FAIL: $1"; }
+jqe() { jq -e "$1" > /dev/null; }      # a JSON condition on stdin, quietly
 check() { local what=$1; shift; if "$@"; then ok "$what"; else bad "$what"; return 1; fi; }
 T0=$(date +%s.%N)
 step() { awk -v a="$T0" -v b="$(date +%s.%N)" -v m="$1" 'BEGIN{printf "== [%.1f s] %s\n", b-a, m}'; }
@@ -129,7 +130,7 @@ check "the packaged service is active (READY received)" wait_for 60 active || wh
 st=$(monitor 20)
 check "a subscriber outside the unit gets its status" [ -n "$st" ]
 check "the packaged service reads the buses (frames on every bus)" \
-  jq -e '.status.bus_frames | length == 4 and all(. > 0)' <<<"${st:-null}" > /dev/null
+  jqe '.status.bus_frames | length == 4 and all(. > 0)' <<<"${st:-null}"
 replay_stop
 files=$(dpkg -L contactd)
 systemctl stop contactd
@@ -183,17 +184,20 @@ check "active: Type=notify READY received" wait_for 60 active || why
 t_ready=$(jfirst "$t_start" '^Started contactd.service')
 check "systemd logged the start at READY" [ -n "$t_ready" ]
 pid=$(mainpid)
+# What the start said (the real-time set-up's report among it), and each thread's policy.
+journalctl -u contactd -o cat | grep -v '^  ' | tail -12 | sed 's/^/    /'
+for t in /proc/$pid/task/*; do echo "    thread $(cat "$t/comm"): $(chrt -p "${t##*/}" 2>&1 | head -1)"; done
 check "STATUS= says SCHED_FIFO ($(prop contactd StatusText))" bash -c '[[ "$(systemctl show -p StatusText --value contactd)" == *"(SCHED_FIFO)"* ]]'
 check "the loop thread runs SCHED_FIFO ($(rt_policy "$pid"))" [ "$(rt_policy "$pid")" = SCHED_FIFO ]
 check "its memory is locked (VmLck $(vmlck_kb "$pid") kB)" [ "$(vmlck_kb "$pid")" -gt 0 ]
 check "it runs as contactd" [ "$(stat -c %U "/proc/$pid")" = contactd ]
 st=$(monitor 20)
 check "LCM: a subscriber outside the unit gets the status" [ -n "$st" ]
-check "status: realtime and memory locked" jq -e '.status.realtime and .status.memory_locked' <<<"${st:-null}" >/dev/null
+check "status: realtime and memory locked" jqe '.status.realtime and .status.memory_locked' <<<"${st:-null}"
 check "status: frames read on all 4 buses ($(jq -c '.status.bus_frames' <<<"${st:-null}"))" \
-  jq -e '.status.bus_frames | length == 4 and all(. > 0)' <<<"${st:-null}" > /dev/null
+  jqe '.status.bus_frames | length == 4 and all(. > 0)' <<<"${st:-null}"
 check "residuals and contacts reach it too ($(jq -c '.received' <<<"${st:-null}"))" \
-  jq -e '.received.residual > 0 and .received.contacts > 0' <<<"${st:-null}" > /dev/null
+  jqe '.received.residual > 0 and .received.contacts > 0' <<<"${st:-null}"
 # Every line of one start once: the daemon writes each to stderr once; a
 # second copy would be the journal's (a console forward, a syslog loop).
 inv=$(prop contactd InvocationID)
