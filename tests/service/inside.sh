@@ -176,6 +176,16 @@ systemd-analyze security contactd > "$D/security.out" 2>&1
 exposure=$(sed -n 's/.*Overall exposure level for contactd.service: \([0-9.]*\).*/\1/p' "$D/security.out")
 check "systemd-analyze security on the loaded unit: exposure $exposure <= 2.0" awk -v e="${exposure:-99}" 'BEGIN{exit !(e <= 2.0)}'
 
+# What the bed lacks: a CPU of its own. Its kernel is a process of the
+# host, which on a loaded host (load 12-20 on 2 cores) leaves it without the
+# CPU for seconds: the shipped 2 s watchdog then kills a healthy loop
+# (journal: "Watchdog timeout" right after a start, seen in this bed). The
+# drop-in widens it for the bed only; the watchdog check below still stalls
+# the loop and measures the restart against this value.
+mkdir -p /etc/systemd/system/contactd.service.d
+printf '[Service]\n# the test bed: its kernel loses the CPU for seconds on a loaded host\nWatchdogSec=15s\n' \
+  > /etc/systemd/system/contactd.service.d/10-test-bed.conf
+systemctl daemon-reload
 replay_start /usr/local/bin/contactd-replay
 t_start=$(mark "start")
 systemctl enable --now contactd > "$D/enable2.out" 2>&1
@@ -245,7 +255,7 @@ check "restarted: a new main process, running, restart counted ($(prop contactd 
   bash -c "[ \"\$(systemctl show -p MainPID --value contactd)\" != $pid ] && [ \$(systemctl show -p NRestarts --value contactd) -gt $n0 ]"
 check "the stalled process was ended ($(tail -1 "$D/stall.out"))" grep -q '^gone' "$D/stall.out"
 [ -n "$t_wd" ] && [ -n "$t_re" ] &&
-  echo "service: figure: watchdog: stall to timeout $(ms "$t_stall" "$t_wd") ms, stall to READY again $(ms "$t_stall" "$t_re") ms (WatchdogSec=2s, RestartSec=1s; journal time)"
+  echo "service: figure: watchdog: stall to timeout $(ms "$t_stall" "$t_wd") ms, stall to READY again $(ms "$t_stall" "$t_re") ms (the bed's WatchdogSec=15s, RestartSec=1s; journal time)"
 
 step "SIGHUP"
 pid=$(mainpid)

@@ -27,6 +27,13 @@ t1=$(date +%s)
 run=$(mktemp -d "$repo/build/service/run.XXXXXX")
 merged=$run/root
 cleanup() {
+  # The bed kernel's helper processes can outlive its halt: those of this
+  # run (their command line names its root) are ended before the unmount.
+  local p left=()
+  for p in /proc/[0-9]*; do
+    tr '\0' ' ' < "$p/cmdline" 2>/dev/null | grep -qF "rootflags=$merged " && left+=("${p#/proc/}")
+  done
+  [ ${#left[@]} -gt 0 ] && { kill -9 "${left[@]}" 2>/dev/null; sleep 1; }
   mountpoint -q "$merged" && umount "$merged"
   rm -rf "$run"
 }
