@@ -2,8 +2,7 @@
 # user-mode kernel booted on a clean Debian root, tests/service/run.sh).
 # The one program of its own: the thread staller for the watchdog check.
 
+PROGRAMS += $(BIN)/service/stall-thread
 $(BIN)/service/stall-thread: $(OBJ)/tests/service/stall_thread.c.o
-	@mkdir -p $(@D)
-	$(CC) $(LDFLAGS) -o $@ $<
-BINS += $(BIN)/service/stall-thread
+SERVICE_TESTS += $(BIN)/service/stall-thread
 ALL_OBJS += $(OBJ)/tests/service/stall_thread.c.o
