@@ -56,7 +56,8 @@ jlines() {
     'select((.__MONOTONIC_TIMESTAMP|tonumber) > $t) | "\(.__MONOTONIC_TIMESTAMP)\t\(.MESSAGE)"'
 }
 # The first stamp after $1 of a line matching the extended regex $2.
-jfirst() { jlines "$1" | awk -F'\t' -v re="$2" '$2 ~ re {print $1; exit}'; }
+# (awk reads to the end: jq must not write into a closed pipe.)
+jfirst() { jlines "$1" | awk -F'\t' -v re="$2" '!n && $2 ~ re {print $1; n=1}'; }
 export -f jlines
 ms() { awk -v a="$1" -v b="$2" 'BEGIN{printf "%.0f", (b-a)/1000}'; }
 
@@ -233,29 +234,69 @@ ipfilter "IPAddressAllow=localhost"
 st=$(monitor 5); running=$(prop contactd SubState)
 check "IPAddressAllow=localhost alone: running ($running), LCM's group datagrams lost too" \
   bash -c "[ $running = running ] && [ ${#st} -eq 0 ]"
+# Commands on (docs/service.md, "Configure"): the ingress filter judges a
+# datagram by its source, and a supervisor on this host sends from loopback.
+# The key is read only from a file its reader owns: the daemon's copy is
+# contactd's, the supervisor's (root here) its own.
+head -c 32 /dev/urandom | od -An -tx1 | tr -d ' \n' > /root/command.key
+chmod 600 /root/command.key
+install -m 600 -o contactd -g contactd /root/command.key /etc/contactd/command.key
+sed -i -e '/^commands:/,/^[a-z]/{s/^  enabled: false/  enabled: true/;s|^  # key_file: /etc/contactd/command.key|  key_file: /etc/contactd/command.key|}' \
+  /etc/contactd/contactd.yaml
+check "commands on in the configuration (--check)" bash -c \
+  "grep -qx '  key_file: /etc/contactd/command.key' /etc/contactd/contactd.yaml && runuser -u contactd -- contactd --check --quiet --config /etc/contactd/contactd.yaml"
+# One signed command from outside the unit; any ack (0 done, 1 refused, with
+# the daemon's reason) is a datagram each way, 2 is none.
+send_command() {
+  contactd-command --key /root/command.key --config /etc/contactd/contactd.yaml \
+    --client service-test --timeout "$1" reset_observer > "$D/command.out" 2>&1
+  echo $?
+}
 rm -f /run/systemd/system/contactd.service.d/50-test-ipfilter.conf
 systemctl daemon-reload; systemctl restart contactd; wait_for 60 active
 st=$(monitor 20)
 check "the shipped filter (localhost multicast) lets LCM through" [ -n "$st" ]
+rc=$(send_command 10)
+check "the shipped filter lets a local supervisor's command in and its ack out (exit $rc: $(tr '\n' ' ' < "$D/command.out"))" \
+  bash -c "[ $rc = 0 ] || [ $rc = 1 ]"
+ipfilter "IPAddressAllow=multicast"
+st=$(monitor 20); rc=$(send_command 5)
+check "positive control: IPAddressAllow=multicast alone, the status still arrives but the command is lost (exit $rc)" \
+  bash -c "[ -n '${st:0:1}' ] && [ $rc = 2 ]"
+rm -f /run/systemd/system/contactd.service.d/50-test-ipfilter.conf
+systemctl daemon-reload; systemctl restart contactd; wait_for 60 active
 
 step "watchdog"
+# The stall is timed by stall-thread's own CLOCK_MONOTONIC stamp of the
+# moment the thread stopped (the journal's monotonic clock): a mark logged
+# before it would count the time the bed takes to start stall-thread.
+# contactd pings every WatchdogSec/2, and only when the loop ticked since
+# its last ping: the first ping after a stall still finds the ticks before
+# it, so systemd's timeout comes between WatchdogSec and 1.5 WatchdogSec
+# after the stall. Less than WatchdogSec/2 (a margin for the bed's stamps)
+# would mean the timeout was not the stall's: that fails.
+# (systemctl shows it as a time span, "15s": systemd-analyze gives the µs)
+wd_us=$(systemd-analyze timespan "$(prop contactd WatchdogUSec)" | sed -n 's/^ *μs: //p')
 pid=$(mainpid)
 n0=$(prop contactd NRestarts)
-t_stall=$(mark "stall")
-"$REPO/build/bin/service/stall-thread" "$pid" contactd-rt 30 > "$D/stall.out" 2>&1 &
+t_mark=$(mark "stall")
+"$REPO/build/bin/service/stall-thread" "$pid" contactd-rt 60 > "$D/stall.out" 2>&1 &
 stall=$!
 check "the loop thread is stalled (the rest of the process runs on)" wait_for 10 grep -q '^stalled' "$D/stall.out"
-t_wd=""; t_re=""
-wait_for 60 bash -c "[ \"\$(systemctl show -p MainPID --value contactd)\" != $pid ] && [ \"\$(systemctl show -p SubState --value contactd)\" = running ]"
+t_stall=$(sed -n 's/^stalled [0-9]* at \([0-9]*\)$/\1/p' "$D/stall.out")
+wait_for 90 bash -c "[ \"\$(systemctl show -p MainPID --value contactd)\" != $pid ] && [ \"\$(systemctl show -p SubState --value contactd)\" = running ]"
 wait $stall 2>/dev/null
-t_wd=$(jfirst "$t_stall" 'Watchdog timeout')
-t_re=$(jfirst "$t_stall" '^Started contactd.service')
+t_wd=$(jfirst "$t_mark" 'Watchdog timeout')
+t_re=$(jfirst "${t_wd:-$t_mark}" '^Started contactd.service')
 check "systemd: watchdog timeout after the stall" [ -n "$t_wd" ]
 check "restarted: a new main process, running, restart counted ($(prop contactd NRestarts) after $n0)" \
   bash -c "[ \"\$(systemctl show -p MainPID --value contactd)\" != $pid ] && [ \$(systemctl show -p NRestarts --value contactd) -gt $n0 ]"
 check "the stalled process was ended ($(tail -1 "$D/stall.out"))" grep -q '^gone' "$D/stall.out"
-[ -n "$t_wd" ] && [ -n "$t_re" ] &&
-  echo "service: figure: watchdog: stall to timeout $(ms "$t_stall" "$t_wd") ms, stall to READY again $(ms "$t_stall" "$t_re") ms (the bed's WatchdogSec=15s, RestartSec=1s; journal time)"
+if [ -n "$t_stall" ] && [ -n "$t_wd" ] && [ -n "$t_re" ] && [ -n "$wd_us" ]; then
+  check "the timeout is the stall's: at least WatchdogSec/2 after it ($(ms "$t_stall" "$t_wd") ms, WatchdogSec $((wd_us / 1000)) ms)" \
+    [ $((t_wd - t_stall)) -ge $((wd_us / 2)) ]
+  echo "service: figure: watchdog: stall to timeout $(ms "$t_stall" "$t_wd") ms (WatchdogSec $((wd_us / 1000)) ms), timeout to READY again $(ms "$t_wd" "$t_re") ms (RestartSec=1s and a start), stall to READY $(ms "$t_stall" "$t_re") ms (journal time)"
+else bad "the watchdog's stamps (stall $t_stall, timeout $t_wd, READY $t_re, WatchdogSec $wd_us µs) not all found"; fi
 
 step "SIGHUP"
 pid=$(mainpid)

@@ -9,9 +9,10 @@
  * (PTRACE_SEIZE, then PTRACE_INTERRUPT: only that thread stops), and keeps
  * it stopped for SECONDS or until the process is gone. A signal meant for it
  * meanwhile is passed on, so a fatal one (the watchdog's SIGABRT) still ends
- * the process as it would end a hung one. Prints "stalled TID" when the
- * thread is stopped and "gone" or "released" at the end; exit 0, or 1 with a
- * line why not. */
+ * the process as it would end a hung one. Prints "stalled TID at US" when
+ * the thread is stopped (US: CLOCK_MONOTONIC in microseconds, the clock of
+ * the journal's monotonic stamps, so the stall is timed in log time) and
+ * "gone" or "released" at the end; exit 0, or 1 with a line why not. */
 #include <dirent.h>
 #include <errno.h>
 #include <signal.h>
@@ -80,7 +81,9 @@ int main(int argc, char **argv)
 		fprintf(stderr, "stall-thread: thread %d did not stop\n", (int)tid);
 		return 1;
 	}
-	printf("stalled %d\n", (int)tid);
+	struct timespec t0;
+	clock_gettime(CLOCK_MONOTONIC, &t0);
+	printf("stalled %d at %lld\n", (int)tid, (long long)t0.tv_sec * 1000000 + t0.tv_nsec / 1000);
 	fflush(stdout);
 	double end = now_s() + secs;
 	while (now_s() < end) {
