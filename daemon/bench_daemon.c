@@ -28,8 +28,7 @@
 #include "daemon/publish.h"
 #include "daemon/streams.h"
 #include "tests/unit/daemon/synth.h"
-#include "lcmtypes/contactd_contacts_t.h"
-#include "lcmtypes/contactd_residual_t.h"
+#include "lcmtypes/contactd_checked.h"
 
 static int64_t now_ns(clockid_t c)
 {
@@ -83,16 +82,16 @@ static struct { int64_t tick, age_us; } ages[AGE_SLOTS];
 static cdd_hist e2e_hist, handoff_hist;
 static _Atomic int e2e_stop;
 
-static void on_residual(const lcm_recv_buf_t *rb, const char *ch, const contactd_residual_t *m, void *u)
+static void on_residual(const cdw_msg *rb, const contactd_residual_t *m, void *u)
 {
-	(void)rb, (void)ch, (void)u;
+	(void)rb, (void)u;
 	ages[m->tick % AGE_SLOTS].tick = m->tick;
 	ages[m->tick % AGE_SLOTS].age_us = m->sensor_age_us[2];
 }
 
-static void on_contacts(const lcm_recv_buf_t *rb, const char *ch, const contactd_contacts_t *m, void *u)
+static void on_contacts(const cdw_msg *rb, const contactd_contacts_t *m, void *u)
 {
-	(void)rb, (void)ch, (void)u;
+	(void)rb, (void)u;
 	int64_t now_us = now_ns(CLOCK_REALTIME) / 1000;
 	if (m->ncontacts == 0)
 		return;
@@ -103,9 +102,9 @@ static void on_contacts(const lcm_recv_buf_t *rb, const char *ch, const contactd
 
 static void *sub_thread(void *p)
 {
-	lcm_t *lc = p;
+	cdw_rx *rx = p;
 	while (!atomic_load(&e2e_stop))
-		lcm_handle_timeout(lc, 20);
+		cdw_rx_handle_timeout(rx, 20);
 	return NULL;
 }
 
@@ -160,16 +159,18 @@ static int run_e2e(const char *dir, double seconds)
 			  .t0_ns = now_ns(CLOCK_MONOTONIC) + 50000000 };   /* the age clock (loop.h) */
 	if (synth_frames(&so, &frames, &nframes, err, sizeof err) || open_loop(&L, frames, nframes))
 		return 1;
-	lcm_t *pub = lcm_create(url), *sub = lcm_create(url);
+	/* The subscriber receives as contactd's tools do (wire/wire.h, checked decoding). */
+	lcm_t *pub = lcm_create(url);
+	cdw_rx *sub = cdw_rx_open(url, NULL, err, sizeof err);
 	if (!pub || !sub) {
-		fprintf(stderr, "bench_daemon --e2e: cannot create LCM on %s\n", url);
+		fprintf(stderr, "bench_daemon --e2e: cannot open LCM on %s: %s\n", url, sub ? "" : err);
 		return 1;
 	}
 	cdd_pub P;
 	if (cdd_pub_init(&P, &L, pub, NULL, NULL))
 		return 1;
-	contactd_residual_t_subscribe(sub, cfg.lcm.ch_residual, on_residual, NULL);
-	contactd_contacts_t_subscribe(sub, cfg.lcm.ch_contacts, on_contacts, NULL);
+	contactd_residual_t_checked_sub *s1 = contactd_residual_t_subscribe_checked(sub, cfg.lcm.ch_residual, on_residual, NULL);
+	contactd_contacts_t_checked_sub *s2 = contactd_contacts_t_subscribe_checked(sub, cfg.lcm.ch_contacts, on_contacts, NULL);
 	cdd_hist_reset(&e2e_hist);
 	cdd_hist_reset(&handoff_hist);
 	e2e_arg a = { &L, &P, ticks };
@@ -205,7 +206,9 @@ static int run_e2e(const char *dir, double seconds)
 		printf("wrote %s\n", path);
 	}
 	cdd_pub_free(&P);
-	lcm_destroy(sub);
+	contactd_residual_t_unsubscribe_checked(sub, s1);
+	contactd_contacts_t_unsubscribe_checked(sub, s2);
+	cdw_rx_close(sub);
 	lcm_destroy(pub);
 	cdd_loop_free(&L);
 	free(frames);

@@ -328,31 +328,49 @@ int cdd_commands_dispatch(cdd_commands *C, const contactd_command_t *m, int64_t 
 	return 0;
 }
 
-static void on_command(const lcm_recv_buf_t *rbuf, const char *channel, const contactd_command_t *msg, void *user)
+static void on_command(const cdw_msg *raw, const contactd_command_t *msg, void *user)
 {
-	(void)rbuf;
-	(void)channel;
+	(void)raw;
 	cdd_commands_handle(user, msg, clock_ns(CLOCK_REALTIME), clock_ns(CLOCK_MONOTONIC));
 }
 
-int cdd_commands_subscribe(cdd_commands *C, lcm_t *lcm)
+int cdd_commands_subscribe(cdd_commands *C, char *err, size_t errlen)
 {
-	if (!C->P->cfg->commands.enabled)
+	const cdd_config *cfg = C->P->cfg;
+	if (!cfg->commands.enabled)
 		return 0;
-	C->sub = contactd_command_t_subscribe_checked(lcm, C->P->cfg->lcm.ch_command, on_command, C);
-	return C->sub ? 0 : -EIO;
+	/* Commands are small: a larger message on the group is not stored. */
+	cdw_rx_opts o = { .local_only = !cfg->lcm.network, .max_msg = 65536 };
+	if (!(C->rx = cdw_rx_open(cfg->lcm.url, &o, err, errlen)))
+		return -EIO;
+	if (!(C->sub = contactd_command_t_subscribe_checked(C->rx, cfg->lcm.ch_command, on_command, C))) {
+		snprintf(err, errlen, "cannot subscribe to %s", cfg->lcm.ch_command);
+		cdw_rx_close(C->rx);
+		C->rx = NULL;
+		return -EIO;
+	}
+	return 0;
 }
 
-void cdd_commands_poll(cdd_commands *C)
+int cdd_commands_fd(const cdd_commands *C)
 {
-	if (C->sub)
-		C->P->cmd.malformed = (uint64_t)C->sub->bad;
+	return C->rx ? cdw_rx_fd(C->rx) : -1;
 }
 
-void cdd_commands_unsubscribe(cdd_commands *C, lcm_t *lcm)
+void cdd_commands_receive(cdd_commands *C)
+{
+	if (!C->rx)
+		return;
+	cdw_rx_handle(C->rx);
+	C->P->cmd.malformed = (uint64_t)C->sub->bad + cdw_stats_bad(cdw_rx_stats(C->rx));
+}
+
+void cdd_commands_unsubscribe(cdd_commands *C)
 {
 	if (C->sub)
-		contactd_command_t_unsubscribe_checked(lcm, C->sub);
+		contactd_command_t_unsubscribe_checked(C->rx, C->sub);
 	C->sub = NULL;
+	cdw_rx_close(C->rx);
+	C->rx = NULL;
 	sodium_memzero(&C->auth.key, sizeof C->auth.key);
 }

@@ -28,7 +28,6 @@
 #ifndef CONTACTD_DAEMON_COMMANDS_H
 #define CONTACTD_DAEMON_COMMANDS_H
 
-#include <lcm/lcm.h>
 #include "daemon/cmdauth.h"
 #include "daemon/publish.h"
 #include "lcmtypes/contactd_checked.h"
@@ -39,6 +38,7 @@ typedef struct {
 	cdd_pub *P;
 	cdd_auth auth;
 	bool have_key;
+	cdw_rx *rx;                 /* the command channel's own receiver (wire/wire.h) */
 	contactd_command_t_checked_sub *sub;
 	int64_t next_id;            /* the loop's id for the next command */
 	int64_t last_reset_ns;      /* CLOCK_MONOTONIC of the last accepted reset */
@@ -64,12 +64,18 @@ int cdd_commands_dispatch(cdd_commands *C, const contactd_command_t *cmd, int64_
  * cdd_commands_dispatch is used on it. */
 void cdd_commands_init_offline(cdd_commands *C, cdd_pub *P);
 
-/* Subscribes to cfg->lcm.ch_command when commands are enabled (else does
- * nothing). Returns 0 or -EIO. */
-int cdd_commands_subscribe(cdd_commands *C, lcm_t *lcm);
-void cdd_commands_unsubscribe(cdd_commands *C, lcm_t *lcm);
+/* When commands are enabled (else does nothing): opens a receiver on the
+ * group (wire/wire.h; loopback only unless lcm.network) and subscribes to
+ * cfg->lcm.ch_command. Returns 0, or a negative errno with err set. */
+int cdd_commands_subscribe(cdd_commands *C, char *err, size_t errlen);
+void cdd_commands_unsubscribe(cdd_commands *C);
 
-/* Brings the malformed-datagram count of the subscription into the stats. */
-void cdd_commands_poll(cdd_commands *C);
+/* The receiver's socket for poll(), -1 without one. */
+int cdd_commands_fd(const cdd_commands *C);
+
+/* Takes what has arrived (a bounded batch) and brings the malformed counts
+ * into the stats: datagrams on the group that are not valid LCM, and
+ * messages on the command channel that are not one valid command_t. */
+void cdd_commands_receive(cdd_commands *C);
 
 #endif

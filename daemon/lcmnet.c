@@ -2,16 +2,11 @@
 #include "daemon/lcmnet.h"
 
 #include <arpa/inet.h>
-#include <dirent.h>
 #include <errno.h>
-#include <linux/filter.h>
 #include <net/if.h>
 #include <netinet/in.h>
 #include <stdio.h>
-#include <stdlib.h>
 #include <string.h>
-#include <sys/socket.h>
-#include <unistd.h>
 
 /* The interface the main routing table sends `group` through: the longest
  * matching prefix of /proc/net/route, lowest metric first (what the kernel
@@ -70,67 +65,4 @@ int cdd_lcm_route_check(const cdd_config *c, char *err, size_t errlen)
 		return -ENETUNREACH;
 	}
 	return 0;
-}
-
-int cdd_lcm_filter_loopback(int fd)
-{
-	/* Keep a datagram only when it came in on the loopback device (the
-	 * ancillary ifindex of the skb): whatever its addresses say, it was
-	 * sent on this host. Local multicast on a lo route even carries source
-	 * 0.0.0.0, so the interface is the test, not the source. */
-	unsigned lo = if_nametoindex("lo");
-	if (!lo)
-		return -ENODEV;
-	struct sock_filter code[] = {
-		BPF_STMT(BPF_LD | BPF_W | BPF_ABS, (uint32_t)SKF_AD_OFF + SKF_AD_IFINDEX),
-		BPF_JUMP(BPF_JMP | BPF_JEQ | BPF_K, lo, 0, 1),
-		BPF_STMT(BPF_RET | BPF_K, 0xFFFFFFFF),
-		BPF_STMT(BPF_RET | BPF_K, 0),
-	};
-	struct sock_fprog prog = { .len = sizeof code / sizeof code[0], .filter = code };
-	if (setsockopt(fd, SOL_SOCKET, SO_ATTACH_FILTER, &prog, sizeof prog) != 0)
-		return -errno;
-	/* Nothing can change it afterwards (a compromised library included). */
-	int one = 1;
-	setsockopt(fd, SOL_SOCKET, SO_LOCK_FILTER, &one, sizeof one);
-	return 0;
-}
-
-int cdd_lcm_local_only(const cdd_config *c, char *err, size_t errlen)
-{
-	if (!c->lcm.udpm || c->lcm.network)
-		return 0;
-	DIR *d = opendir("/proc/self/fd");
-	if (!d) {
-		snprintf(err, errlen, "cannot list /proc/self/fd to find LCM's socket: %s", strerror(errno));
-		return -errno;
-	}
-	int found = 0, rc = 0;
-	struct dirent *e;
-	while ((e = readdir(d))) {
-		char *end;
-		long fd = strtol(e->d_name, &end, 10);
-		if (*end || fd < 0 || fd == dirfd(d))
-			continue;
-		int type;
-		socklen_t tl = sizeof type;
-		struct sockaddr_in a;
-		socklen_t al = sizeof a;
-		if (getsockopt((int)fd, SOL_SOCKET, SO_TYPE, &type, &tl) != 0 || type != SOCK_DGRAM)
-			continue;
-		if (getsockname((int)fd, (struct sockaddr *)&a, &al) != 0 || a.sin_family != AF_INET ||
-		    ntohs(a.sin_port) != c->lcm.port || a.sin_addr.s_addr != htonl(INADDR_ANY))
-			continue;
-		if ((rc = cdd_lcm_filter_loopback((int)fd)) != 0) {
-			snprintf(err, errlen, "cannot filter LCM's receive socket to loopback: %s", strerror(-rc));
-			break;
-		}
-		found++;
-	}
-	closedir(d);
-	if (!rc && !found) {
-		snprintf(err, errlen, "LCM's receive socket on port %d not found", c->lcm.port);
-		rc = -ENOENT;
-	}
-	return rc;
 }

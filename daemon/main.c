@@ -99,17 +99,16 @@ static void *lcm_thread(void *p)
 {
 	lcm_arg *a = p;
 	pthread_setname_np(pthread_self(), "contactd-lcm");
-	/* Without commands nothing is received: LCM then opens no receive
-	 * socket at all (lcm_get_fileno would create one). */
-	bool rx = a->C->sub != NULL;
-	struct pollfd pfd = { .fd = rx ? lcm_get_fileno(a->lcm) : -1, .events = POLLIN };
+	/* Without commands nothing is received: there is no receive socket
+	 * at all (LCM opens none for publishing alone). */
+	int fd = cdd_commands_fd(a->C);
+	bool rx = fd >= 0;
+	struct pollfd pfd = { .fd = fd, .events = POLLIN };
 	while (!atomic_load(&a->stop)) {
 		/* Commands when there are any, records as soon as they come: a short
 		 * sleep when idle keeps the hand-off latency near 100 us. */
-		if (rx && poll(&pfd, 1, 0) > 0) {
-			lcm_handle(a->lcm);
-			cdd_commands_poll(a->C);
-		}
+		if (rx && poll(&pfd, 1, 0) > 0)
+			cdd_commands_receive(a->C);
 		int n = cdd_pub_consume(a->P);
 		if (n == 0) {
 			struct timespec ts = { 0, 100000 };
@@ -324,17 +323,11 @@ static int run_live(cdd_loop *L, bool quiet)
 		lcm_destroy(lcm);
 		return 1;
 	}
-	/* Commands off: no subscription, so nothing on the network is decoded. */
-	if (cdd_commands_subscribe(&CMD, lcm)) {
-		fprintf(stderr, "contactd: cannot subscribe to %s\n", L->cfg->lcm.ch_command);
-		cdd_pub_free(&P);
-		lcm_destroy(lcm);
-		return 1;
-	}
-	if (CMD.sub && (rc = cdd_lcm_local_only(L->cfg, err, sizeof err))) {
-		fprintf(stderr, "contactd: %s; refusing to take commands from the network (set lcm.network: true "
-			"to open it deliberately)\n", err);
-		cdd_commands_unsubscribe(&CMD, lcm);
+	/* Commands off: no receiver, so nothing on the network is read. On,
+	 * a receiver of contactd's own takes only loopback's datagrams
+	 * (unless lcm.network) and checks every length (wire/wire.h). */
+	if (cdd_commands_subscribe(&CMD, err, sizeof err)) {
+		fprintf(stderr, "contactd: %s: key 'lcm.url': cannot take commands: %s\n", L->cfg->path, err);
 		cdd_pub_free(&P);
 		lcm_destroy(lcm);
 		return 1;
@@ -424,7 +417,7 @@ stop_lcm:
 			L->tick, L->overruns, cdd_hist_quantile(&L->wake_hist, 0.5),
 			cdd_hist_quantile(&L->wake_hist, 0.99), L->wake_hist.count ? L->wake_hist.max : 0,
 			cdd_ring_drops(&L->ring));
-	cdd_commands_unsubscribe(&CMD, lcm);
+	cdd_commands_unsubscribe(&CMD);
 	cdd_pub_free(&P);
 	lcm_destroy(lcm);
 	return status;

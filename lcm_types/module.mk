@@ -54,10 +54,10 @@ LCM_FUZZ_FLAGS := -std=gnu11 -g -O1 -fsanitize=fuzzer,address,undefined -fno-san
                   -fno-sanitize=nonnull-attribute \
                   -D_GNU_SOURCE -I. -I$(GEN) $(call pkgcflags,lcm)
 LCM_FUZZERS    := $(patsubst %,$(BIN)/fuzz_lcm_%,$(LCM_NAMES))
-$(BIN)/fuzz_lcm_%: tests/fuzz/fuzz_lcm.c lcm_types/lcm_check.c lcm_types/lcm_check.h $(LCM_STAMP)
+$(BIN)/fuzz_lcm_%: tests/fuzz/fuzz_lcm.c lcm_types/lcm_check.c lcm_types/lcm_check.h $(LCM_STAMP) $(WIRE_SRCS)
 	@mkdir -p $(@D)
 	$(LCM_FUZZ_CC) $(LCM_FUZZ_FLAGS) -DLCM_TYPE=contactd_$* -o $@ tests/fuzz/fuzz_lcm.c lcm_types/lcm_check.c \
-	  $(LCM_C_SRCS) $(call pkglibs,lcm)
+	  $(LCM_C_SRCS) $(WIRE_SRCS) $(call pkglibs,lcm)
 	@# Seeds for this build's fingerprints (the committed ones go stale when a type changes).
 	@mkdir -p $(BUILD)/fuzz && PYTHONPATH=$(GEN)/python $${PYTHON:-python3} tests/fuzz/lcm_corpus.py $(BUILD)/fuzz
 FUZZERS += $(LCM_FUZZERS)

@@ -33,9 +33,9 @@ typedef struct {
 	double values[16];
 } waiter;
 
-static void on_ack(const lcm_recv_buf_t *rb, const char *ch, const contactd_ack_t *a, void *u)
+static void on_ack(const cdw_msg *rb, const contactd_ack_t *a, void *u)
 {
-	(void)rb, (void)ch;
+	(void)rb;
 	waiter *w = u;
 	if (a->seq != w->seq || strcmp(a->client, w->client))
 		return;
@@ -56,30 +56,33 @@ static int64_t now_us(void)
 
 int main(int argc, char **argv)
 {
-	enum { O_KEY = 256, O_CONFIG, O_URL, O_CLIENT, O_SEQ, O_TIMEOUT };
+	enum { O_KEY = 256, O_CONFIG, O_URL, O_CLIENT, O_SEQ, O_TIMEOUT, O_NET };
 	static const struct option opts[] = {
 		{ "key", required_argument, 0, O_KEY },       { "config", required_argument, 0, O_CONFIG },
 		{ "url", required_argument, 0, O_URL },       { "client", required_argument, 0, O_CLIENT },
 		{ "seq", required_argument, 0, O_SEQ },       { "timeout", required_argument, 0, O_TIMEOUT },
-		{ "help", no_argument, 0, 'h' },              { 0, 0, 0, 0 },
+		{ "network", no_argument, 0, O_NET },         { "help", no_argument, 0, 'h' },
+		{ 0, 0, 0, 0 },
 	};
 	const char *keyfile = NULL, *config = NULL, *url = NULL;
 	char client[64];
 	snprintf(client, sizeof client, "cli-%d", (int)getuid());
 	int64_t seq = -1;
 	double timeout = 2.0;
-	int o;
+	int o, network = 0;
 	while ((o = getopt_long(argc, argv, "h", opts, NULL)) != -1) {
 		switch (o) {
 		case O_KEY: keyfile = optarg; break;
+		case O_NET: network = 1; break;
 		case O_CONFIG: config = optarg; break;
 		case O_URL: url = optarg; break;
 		case O_CLIENT: snprintf(client, sizeof client, "%s", optarg); break;
 		case O_SEQ: seq = strtoll(optarg, NULL, 10); break;
 		case O_TIMEOUT: timeout = strtod(optarg, NULL); break;
 		case 'h':
-			puts("usage: contactd-command --key FILE [--config FILE] [--url URL] [--client NAME] [--seq N]\n"
-			     "         [--timeout S] COMMAND [TARGET] [PARAM...]");
+			puts("usage: contactd-command --key FILE [--config FILE] [--url URL] [--network] [--client NAME]\n"
+			     "         [--seq N] [--timeout S] COMMAND [TARGET] [PARAM...]\n"
+			     "--network: take the ack from other hosts too (default: lcm.network; else loopback only)");
 			return 0;
 		default: return 3;
 		}
@@ -139,19 +142,34 @@ int main(int argc, char **argv)
 		fprintf(stderr, "contactd-command: cannot open LCM at '%s'\n", lc.url);
 		return 3;
 	}
+	/* The ack comes through contactd's own receiver (wire/wire.h); LCM sends. */
+	cdw_rx_opts ro = { .local_only = !(network || cdt_lcmconf_network(&lc)) };
+	cdw_rx *rx = cdw_rx_open(lc.url[0] ? lc.url : NULL, &ro, err, sizeof err);
+	if (!rx) {
+		fprintf(stderr, "contactd-command: %s\n", err);
+		lcm_destroy(l);
+		return 3;
+	}
 	waiter w = { .seq = m.seq, .client = client };
-	contactd_ack_t_checked_sub *sub = contactd_ack_t_subscribe_checked(l, lc.ack, on_ack, &w);
+	contactd_ack_t_checked_sub *sub = contactd_ack_t_subscribe_checked(rx, lc.ack, on_ack, &w);
+	if (!sub) {
+		fprintf(stderr, "contactd-command: cannot subscribe to %s\n", lc.ack);
+		cdw_rx_close(rx);
+		lcm_destroy(l);
+		return 3;
+	}
 	contactd_command_t_publish(l, lc.command, &m);
 	struct timespec t0;
 	clock_gettime(CLOCK_MONOTONIC, &t0);
 	for (;;) {
-		lcm_handle_timeout(l, 50);
+		cdw_rx_handle_timeout(rx, 50);
 		struct timespec t;
 		clock_gettime(CLOCK_MONOTONIC, &t);
 		if (w.done || (t.tv_sec - t0.tv_sec) + (t.tv_nsec - t0.tv_nsec) * 1e-9 > timeout)
 			break;
 	}
-	contactd_ack_t_unsubscribe_checked(l, sub);
+	contactd_ack_t_unsubscribe_checked(rx, sub);
+	cdw_rx_close(rx);
 	lcm_destroy(l);
 	if (!w.done) {
 		fprintf(stderr, "contactd-command: no ack for %s %lld within %g s\n", client, (long long)m.seq, timeout);

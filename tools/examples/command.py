@@ -2,8 +2,8 @@
 """Sends one signed command to contactd and waits for its ack (docs/lcm.md,
 "Signing a command").
 
-  command.py --key FILE [--config FILE] [--url URL] [--client NAME] [--seq N]
-             [--timeout S] COMMAND [TARGET] [PARAM...]
+  command.py --key FILE [--config FILE] [--url URL] [--network] [--client NAME]
+             [--seq N] [--timeout S] COMMAND [TARGET] [PARAM...]
 
   e.g. command.py --key /etc/contactd/command.key tare ee_ft
        command.py --key k.hex set_thresholds ee_ft 20 12 5 3
@@ -13,6 +13,8 @@
 The mac is HMAC-SHA256 (Python's hmac module) with the key file's bytes (hex
 text) over the command_t encoded with nmac = 0; utime is now (CLOCK_REALTIME,
 microseconds) and seq defaults to it, so it grows from one call to the next.
+The ack comes through contactd's own receiver (wire/lcmwire.py; loopback
+only unless lcm.network or --network).
 Exit status: 0 acked ok, 1 refused (the reason on stderr), 2 no ack in time,
 3 bad arguments or key."""
 import argparse
@@ -26,8 +28,9 @@ import time
 HERE = os.path.dirname(os.path.abspath(__file__))
 REPO = os.path.dirname(os.path.dirname(HERE))
 sys.path.insert(0, os.path.join(REPO, "build", "gen", "python"))
+sys.path.insert(0, os.path.join(REPO, "wire"))
 
-import lcm  # noqa: E402
+import lcmwire  # noqa: E402
 from contactd import ack_t, command_t  # noqa: E402
 
 
@@ -57,7 +60,8 @@ def lcm_section(path):
         doc = yaml.safe_load(fh) or {}
     sec = doc.get("lcm") or {}
     ch = sec.get("channels") or {}
-    return sec.get("url", ""), ch.get("command", "CONTACTD_COMMAND"), ch.get("ack", "CONTACTD_ACK")
+    return (sec.get("url", ""), ch.get("command", "CONTACTD_COMMAND"), ch.get("ack", "CONTACTD_ACK"),
+            sec.get("network") is True)
 
 
 def main():
@@ -65,6 +69,7 @@ def main():
     ap.add_argument("--key", required=True)
     ap.add_argument("--config")
     ap.add_argument("--url")
+    ap.add_argument("--network", action="store_true")
     ap.add_argument("--client", default="cli-%d" % os.getuid())
     ap.add_argument("--seq", type=int)
     ap.add_argument("--timeout", type=float, default=2.0)
@@ -77,10 +82,10 @@ def main():
     except (OSError, ValueError) as e:
         print(f"command.py: {e}", file=sys.stderr)
         return 3
-    url, ch_cmd, ch_ack = "", "CONTACTD_COMMAND", "CONTACTD_ACK"
+    url, ch_cmd, ch_ack, network = "", "CONTACTD_COMMAND", "CONTACTD_ACK", False
     config = a.config or os.environ.get("CONTACTD_CONFIG") or os.path.join(REPO, "config", "rig.yaml")
     if os.path.exists(config):
-        url, ch_cmd, ch_ack = lcm_section(config)
+        url, ch_cmd, ch_ack, network = lcm_section(config)
     url = a.url or url
     m = command_t()
     m.utime = time.time_ns() // 1000
@@ -89,7 +94,12 @@ def main():
     m.params = list(a.params)
     m.nparams = len(m.params)
     sign(m, key)
-    lc = lcm.LCM(url) if url else lcm.LCM()
+    try:
+        lc = lcmwire.Receiver(url, local_only=not (a.network or network))
+        tx = lcmwire.Sender(url)
+    except (OSError, ValueError) as e:
+        print(f"command.py: {e}", file=sys.stderr)
+        return 3
     got = []
 
     def on_ack(ch, data):
@@ -101,7 +111,7 @@ def main():
             got.append(k)
 
     lc.subscribe(ch_ack, on_ack)
-    lc.publish(ch_cmd, m.encode())
+    tx.publish(ch_cmd, m.encode())
     end = time.monotonic() + a.timeout
     while not got and time.monotonic() < end:
         lc.handle_timeout(50)

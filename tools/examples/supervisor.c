@@ -1,6 +1,6 @@
 /* contactd-supervisor-example: the shape of a process that consumes contactd.
  *
- *   contactd-supervisor-example [--config FILE] [--url URL] [--channel C]
+ *   contactd-supervisor-example [--config FILE] [--url URL] [--network] [--channel C]
  *                               [--rule SEG=COMPLY_BELOW,STOP_AT]... [--json]
  *                               [--every] [--count N] [--heartbeat-ms MS]
  *
@@ -9,7 +9,9 @@
  * differs from the previous one (every decision with --every). contacts_t is
  * the daemon's heartbeat: with none for --heartbeat-ms (default 50, ten
  * periods of the daemon's 200 Hz) the decision is STOP until messages come
- * again; that includes the start. Messages are decoded checked
+ * again; that includes the start. Datagrams come through contactd's own
+ * receiver (wire/wire.h: every length checked before a copy; loopback only
+ * unless lcm.network or --network) and messages are decoded checked
  * (lcm_types/lcm_check.h): a malformed datagram is counted, never decoded.
  * A real supervisor would command the robot controller here instead of
  * printing. "ready" goes to stderr once it is subscribed.
@@ -182,9 +184,9 @@ static int send_event(struct sup *s, const char *line)
 	return 0;
 }
 
-static void on_ack(const lcm_recv_buf_t *rb, const char *ch, const contactd_ack_t *a, void *u)
+static void on_ack(const cdw_msg *rb, const contactd_ack_t *a, void *u)
 {
-	(void)rb, (void)ch;
+	(void)rb;
 	struct sup *s = u;
 	if (strcmp(a->client, s->client))
 		return;
@@ -248,10 +250,9 @@ static void on_signal(int sig)
 	stop_requested = 1;
 }
 
-static void on_contacts(const lcm_recv_buf_t *rb, const char *ch, const contactd_contacts_t *m, void *u)
+static void on_contacts(const cdw_msg *rb, const contactd_contacts_t *m, void *u)
 {
 	(void)rb;
-	(void)ch;
 	struct sup *s = u;
 	sup_decision d;
 	sup_decide(&s->policy, m, &d);
@@ -271,10 +272,11 @@ static void on_contacts(const lcm_recv_buf_t *rb, const char *ch, const contactd
 
 int main(int argc, char **argv)
 {
-	enum { O_CONFIG = 256, O_URL, O_CHANNEL, O_RULE, O_JSON, O_EVERY, O_COUNT, O_HEARTBEAT, O_KEY, O_CLIENT };
+	enum { O_CONFIG = 256, O_URL, O_NET, O_CHANNEL, O_RULE, O_JSON, O_EVERY, O_COUNT, O_HEARTBEAT, O_KEY, O_CLIENT };
 	static const struct option opts[] = {
 		{ "config", required_argument, 0, O_CONFIG },
 		{ "url", required_argument, 0, O_URL },
+		{ "network", no_argument, 0, O_NET },
 		{ "channel", required_argument, 0, O_CHANNEL },
 		{ "rule", required_argument, 0, O_RULE },
 		{ "json", no_argument, 0, O_JSON },
@@ -293,11 +295,12 @@ int main(int argc, char **argv)
 	const char *config = NULL, *url = NULL, *channel = NULL, *keyfile = NULL;
 	snprintf(s.client, sizeof s.client, "cell-%d", (int)getpid());
 	char err[512];
-	int o;
+	int o, network = 0;
 	while ((o = getopt_long(argc, argv, "h", opts, NULL)) != -1) {
 		switch (o) {
 		case O_CONFIG: config = optarg; break;
 		case O_URL: url = optarg; break;
+		case O_NET: network = 1; break;
 		case O_CHANNEL: channel = optarg; break;
 		case O_RULE:
 			if (sup_policy_set(&s.policy, optarg, err, sizeof err)) {
@@ -327,14 +330,15 @@ int main(int argc, char **argv)
 			break;
 		}
 		case 'h':
-			puts("usage: contactd-supervisor-example [--config FILE] [--url URL] [--channel C]\n"
+			puts("usage: contactd-supervisor-example [--config FILE] [--url URL] [--network] [--channel C]\n"
 			     "         [--rule SEG=COMPLY_BELOW,STOP_AT]... [--json] [--every] [--count N] [--heartbeat-ms MS]\n"
 			     "         [--key FILE [--client NAME]]   (gripper events on stdin: grasp PRESET |\n"
 			     "         grasp MASS CX CY CZ | release | weigh [more] -> signed payload commands)\n"
 			     "Policy per contact by segment and |f|: below COMPLY_BELOW comply, below STOP_AT\n"
 			     "retract along f, else stop; unknown segment, a suppressed segment, a state other\n"
 			     "than RUNNING, or no contacts_t for MS ms (default 50): stop.\n"
-			     "Defaults: base_ft=0,60 ui_ft=150,150 ee_ft=20,80.");
+			     "Defaults: base_ft=0,60 ui_ft=150,150 ee_ft=20,80.\n"
+			     "--network: take datagrams from other hosts too (default: lcm.network; else loopback only).");
 			return 0;
 		default:
 			return 1;
@@ -363,25 +367,30 @@ int main(int argc, char **argv)
 		s.have_key = 1;
 	}
 
-	lcm_t *lcm = lcm_create(lc.url[0] ? lc.url : NULL);
-	if (!lcm) {
-		fprintf(stderr, "contactd-supervisor-example: cannot open LCM at '%s'\n", lc.url);
+	cdw_rx_opts ro = { .local_only = !(network || cdt_lcmconf_network(&lc)) };
+	cdw_rx *rx = cdw_rx_open(lc.url[0] ? lc.url : NULL, &ro, err, sizeof err);
+	if (!rx) {
+		fprintf(stderr, "contactd-supervisor-example: %s\n", err);
 		return 1;
 	}
-	contactd_contacts_t_checked_sub *sub = contactd_contacts_t_subscribe_checked(lcm, lc.contacts, on_contacts, &s);
-	if (!sub) {
-		fprintf(stderr, "contactd-supervisor-example: cannot subscribe to %s\n", lc.contacts);
-		lcm_destroy(lcm);
+	/* LCM sends the payload commands (sending parses nothing). */
+	lcm_t *lcm = s.have_key ? lcm_create(lc.url[0] ? lc.url : NULL) : NULL;
+	if (s.have_key && !lcm) {
+		fprintf(stderr, "contactd-supervisor-example: cannot open LCM at '%s' to send commands\n", lc.url);
+		cdw_rx_close(rx);
+		return 1;
+	}
+	contactd_contacts_t_checked_sub *sub = contactd_contacts_t_subscribe_checked(rx, lc.contacts, on_contacts, &s);
+	contactd_ack_t_checked_sub *asub = NULL;
+	if (!sub || (s.have_key && !(asub = contactd_ack_t_subscribe_checked(rx, lc.ack, on_ack, &s)))) {
+		fprintf(stderr, "contactd-supervisor-example: cannot subscribe to %s and %s\n", lc.contacts, lc.ack);
+		cdw_rx_close(rx);
+		if (lcm)
+			lcm_destroy(lcm);
 		return 1;
 	}
 	s.lcm = lcm;
 	s.ch_command = lc.command;
-	contactd_ack_t_checked_sub *asub = NULL;
-	if (s.have_key && !(asub = contactd_ack_t_subscribe_checked(lcm, lc.ack, on_ack, &s))) {
-		fprintf(stderr, "contactd-supervisor-example: cannot subscribe to %s\n", lc.ack);
-		lcm_destroy(lcm);
-		return 1;
-	}
 	int events = s.have_key;
 	struct sigaction sa;
 	memset(&sa, 0, sizeof sa);
@@ -391,12 +400,13 @@ int main(int argc, char **argv)
 	fprintf(stderr, "ready: contactd-supervisor-example on %s\n", lc.contacts);
 	int rc = 0;
 	int64_t bad_seen = 0;
+	uint64_t wire_seen = 0;
 	double t0 = now_s();
 	while (!stop_requested && (!s.count || s.seen < s.count)) {
 		/* A short wait: the heartbeat is checked between messages too. */
-		int n = lcm_handle_timeout(lcm, 5);
+		int n = cdw_rx_handle_timeout(rx, 5);
 		if (n < 0 && !stop_requested) {
-			fprintf(stderr, "contactd-supervisor-example: lcm_handle failed\n");
+			fprintf(stderr, "contactd-supervisor-example: receiving from LCM failed: %s\n", strerror(-n));
 			rc = 1;
 			break;
 		}
@@ -408,10 +418,18 @@ int main(int argc, char **argv)
 				(long long)sub->bad, sub->why);
 			bad_seen = sub->bad;
 		}
+		uint64_t wb = cdw_stats_bad(cdw_rx_stats(rx));
+		if (wb != wire_seen) {
+			fprintf(stderr, "contactd-supervisor-example: %llu datagrams refused: not valid LCM\n",
+				(unsigned long long)wb);
+			wire_seen = wb;
+		}
 	}
-	contactd_contacts_t_unsubscribe_checked(lcm, sub);
+	contactd_contacts_t_unsubscribe_checked(rx, sub);
 	if (asub)
-		contactd_ack_t_unsubscribe_checked(lcm, asub);
-	lcm_destroy(lcm);
+		contactd_ack_t_unsubscribe_checked(rx, asub);
+	cdw_rx_close(rx);
+	if (lcm)
+		lcm_destroy(lcm);
 	return rc;
 }

@@ -16,9 +16,13 @@ same one, see docs/supervisor.md):
   no contacts_t for --heartbeat-ms (default 50; the daemon sends 200 Hz),
   the start included -> STOP until they come again.
 
-  supervisor.py [--config FILE] [--url URL] [--channel C] [--rule SEG=C,S]...
-                [--json] [--every] [--count N] [--heartbeat-ms MS]
-                [--key FILE [--client NAME]]
+  supervisor.py [--config FILE] [--url URL] [--network] [--channel C]
+                [--rule SEG=C,S]... [--json] [--every] [--count N]
+                [--heartbeat-ms MS] [--key FILE [--client NAME]]
+
+Datagrams come through contactd's own receiver (wire/lcmwire.py: every
+length checked, loopback only unless lcm.network or --network), not
+through the lcm package, whose C receive path a crafted datagram crashes.
 
 The payload at grasp and release (docs/supervisor.md): with --key, the cell
 program's gripper events come as lines on stdin and the supervisor tells
@@ -49,8 +53,9 @@ import time
 HERE = os.path.dirname(os.path.abspath(__file__))
 REPO = os.path.dirname(os.path.dirname(HERE))
 sys.path.insert(0, os.path.join(REPO, "build", "gen", "python"))
+sys.path.insert(0, os.path.join(REPO, "wire"))
 
-import lcm  # noqa: E402
+import lcmwire  # noqa: E402
 from contactd import ack_t, command_t, contacts_t, status_t  # noqa: E402
 
 sys.path.insert(0, HERE)
@@ -113,15 +118,16 @@ def decode_checked(data):
 
 
 def lcm_section(path):
-    """URL and the contacts, command and ack channels from a contactd
-    configuration's `lcm:` section."""
+    """URL, the contacts, command and ack channels and lcm.network from a
+    contactd configuration's `lcm:` section."""
     import yaml
     with open(path) as fh:
         doc = yaml.safe_load(fh) or {}
     sec = doc.get("lcm") or {}
     chans = sec.get("channels") or {}
     return (sec.get("url", ""), chans.get("contacts") or sec.get("contacts_channel") or "CONTACTD_CONTACTS",
-            chans.get("command", "CONTACTD_COMMAND"), chans.get("ack", "CONTACTD_ACK"))
+            chans.get("command", "CONTACTD_COMMAND"), chans.get("ack", "CONTACTD_ACK"),
+            sec.get("network") is True)
 
 
 def cell_command(line):
@@ -148,6 +154,8 @@ def main():
     ap = argparse.ArgumentParser(description="contactd example supervisor (Python)")
     ap.add_argument("--config")
     ap.add_argument("--url")
+    ap.add_argument("--network", action="store_true",
+                    help="take datagrams from other hosts too (default: lcm.network; else loopback only)")
     ap.add_argument("--channel")
     ap.add_argument("--rule", action="append", default=[])
     ap.add_argument("--json", action="store_true")
@@ -160,13 +168,13 @@ def main():
     if not (0 < a.heartbeat_ms <= 600000):
         sys.exit(f"supervisor.py: --heartbeat-ms: expected 0 < MS <= 600000, got {a.heartbeat_ms}")
 
-    url, channel, ch_cmd, ch_ack = "", "CONTACTD_CONTACTS", "CONTACTD_COMMAND", "CONTACTD_ACK"
+    url, channel, ch_cmd, ch_ack, network = "", "CONTACTD_CONTACTS", "CONTACTD_COMMAND", "CONTACTD_ACK", False
     named = a.config or os.environ.get("CONTACTD_CONFIG")
     config = named or os.path.join(REPO, "config", "rig.yaml")
     if named and not os.path.exists(named):
         sys.exit(f"supervisor.py: {named}: no such configuration file")
     if os.path.exists(config):
-        url, channel, ch_cmd, ch_ack = lcm_section(config)
+        url, channel, ch_cmd, ch_ack, network = lcm_section(config)
     key = None
     if a.key:
         try:
@@ -183,7 +191,11 @@ def main():
     except ValueError as e:
         sys.exit(f"supervisor.py: --rule: {e}")
 
-    lc = lcm.LCM(url) if url else lcm.LCM()
+    try:
+        lc = lcmwire.Receiver(url, local_only=not (a.network or network))
+        tx = lcmwire.Sender(url) if a.key else None
+    except (OSError, ValueError) as e:
+        sys.exit(f"supervisor.py: {e}")
     state = {"seen": 0, "last": None, "rx": None, "lost": False, "tick": -1, "bad": 0}
     t0 = time.monotonic()
 
@@ -234,7 +246,7 @@ def main():
         m.utime, m.seq, m.client = time.time_ns() // 1000, seq[0], a.client
         m.command, m.target, m.params = cmd, target, list(params)
         m.nparams = len(m.params)
-        lc.publish(ch_cmd, sign(m, key).encode())
+        tx.publish(ch_cmd, sign(m, key).encode())
         pending[m.seq] = (cmd, target)
 
     def on_ack(ch, data):
@@ -277,6 +289,7 @@ def main():
     signal.signal(signal.SIGTERM, lambda *_: stopping.append(1))
     print(f"ready: supervisor.py on {channel}", file=sys.stderr, flush=True)
     events = key is not None
+    wire_bad = 0
     try:
         while not stopping and (not a.count or state["seen"] < a.count):
             try:
@@ -286,6 +299,11 @@ def main():
                 if stopping:      # SIGTERM interrupted the wait: a normal end
                     break
                 sys.exit(f"supervisor.py: receiving from LCM failed ({e})")
+            if lc.bad() != wire_bad:
+                wire_bad = lc.bad()
+                print(f"supervisor.py: {wire_bad} datagrams refused: not valid LCM "
+                      f"({', '.join(f'{k} {v}' for k, v in lc.stats.items() if v and k in lcmwire.DROPS[:-1])})",
+                      file=sys.stderr, flush=True)
             check_heartbeat()
             if events:
                 events = read_events()

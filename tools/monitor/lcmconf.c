@@ -6,6 +6,7 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <strings.h>
 #include <unistd.h>
 #include <yaml.h>
 
@@ -28,6 +29,10 @@ static char *slot(cdt_lcmconf *c, const char *parent, const char *key, size_t *c
 	if (!parent && strcmp(key, "url") == 0) {
 		*cap = sizeof c->url;
 		return c->url;
+	}
+	if (!parent && strcmp(key, "network") == 0) {
+		*cap = sizeof c->network;
+		return c->network;
 	}
 	for (int i = 0; i < 5; i++) {
 		char flat[64];
@@ -185,6 +190,11 @@ out:
 	yaml_parser_delete(&p);
 	fclose(f);
 	return rc;
+}
+
+int cdt_lcmconf_network(const cdt_lcmconf *c)
+{
+	return !strcasecmp(c->network, "true") || !strcasecmp(c->network, "yes") || !strcasecmp(c->network, "on");
 }
 
 static int exists(const char *p)

@@ -25,14 +25,19 @@ typedef struct {
 	char contacts[CDT_NAME_MAX];
 	char command[CDT_NAME_MAX];
 	char ack[CDT_NAME_MAX];
+	char network[8];                  /* lcm.network as written ("" = false) */
 } cdt_lcmconf;
+
+/* lcm.network: true, yes or on (any case). The tools then take datagrams
+ * from other hosts too; otherwise from loopback only, as the daemon. */
+int cdt_lcmconf_network(const cdt_lcmconf *c);
 
 /* Fills *c with the defaults above and an empty URL. */
 void cdt_lcmconf_defaults(cdt_lcmconf *c);
 
 /* Reads the `lcm:` section of the YAML file at path into *c, over whatever *c
  * already holds (call cdt_lcmconf_defaults first). Keys it reads inside `lcm:`:
- * `url`, and for each channel NAME in status, residual, contacts, command, ack
+ * `url`, `network`, and for each channel NAME in status, residual, contacts, command, ack
  * either `channels: {NAME: ...}` or `NAME_channel: ...`. Other keys and other
  * top-level sections are left to their owners. A file without `lcm:` leaves
  * *c unchanged. Returns 0; -ENOENT when the file cannot be opened; -EINVAL when

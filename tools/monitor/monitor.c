@@ -1,6 +1,6 @@
 /* contactd-monitor: a live terminal view of a running contactd, from LCM.
  *
- *   contactd-monitor [--config FILE] [--url URL] [--json] [--once]
+ *   contactd-monitor [--config FILE] [--url URL] [--network] [--json] [--once]
  *                    [--interval S] [--timeout S] [--count N]
  *                    [--status-channel C] [--residual-channel C] [--contacts-channel C]
  *
@@ -8,6 +8,10 @@
  * the daemon reads), overridden by the options. Every --interval seconds it
  * prints the newest status, residuals and contacts: redrawn in place on a
  * terminal, as successive blocks (or JSON lines) on a pipe or a log file.
+ *
+ * It receives through contactd's own LCM receiver (wire/wire.h): every
+ * length checked before a copy, and datagrams from loopback only unless
+ * lcm.network or --network.
  */
 #include <errno.h>
 #include <getopt.h>
@@ -19,8 +23,6 @@
 #include <sys/select.h>
 #include <time.h>
 #include <unistd.h>
-#include <lcm/lcm.h>
-
 #include "lcmtypes/contactd_checked.h"
 #include "tools/monitor/lcmconf.h"
 #include "tools/monitor/view.h"
@@ -51,19 +53,18 @@ typedef struct {
 	int64_t taken;    /* count at the last decode */
 } raw_slot;
 
-static void on_raw(const lcm_recv_buf_t *rb, const char *ch, void *u)
+static void on_raw(const cdw_msg *rb, void *u)
 {
-	(void)ch;
 	raw_slot *r = u;
-	if (rb->data_size > r->cap) {
-		void *nb = realloc(r->buf, rb->data_size);
+	if (rb->len > r->cap) {
+		void *nb = realloc(r->buf, rb->len);
 		if (!nb)
 			return;
 		r->buf = nb;
-		r->cap = rb->data_size;
+		r->cap = rb->len;
 	}
-	memcpy(r->buf, rb->data, rb->data_size);
-	r->len = rb->data_size;
+	memcpy(r->buf, rb->data, rb->len);
+	r->len = rb->len;
 	r->count++;
 	r->t = now_s();
 }
@@ -118,6 +119,8 @@ static void usage(FILE *out)
 	      "                         (default: $CONTACTD_CONFIG, the repository's config/rig.yaml,\n"
 	      "                         /etc/contactd/contactd.yaml, or the installed rig.yaml)\n"
 	      "  --url URL              LCM URL (default: the configuration's, else $LCM_DEFAULT_URL)\n"
+	      "  --network              take datagrams from other hosts too (default: the configuration's\n"
+	      "                         lcm.network; otherwise loopback only)\n"
 	      "  --json                 one JSON object per update instead of the text view\n"
 	      "  --once                 print one complete snapshot (status and residuals received) and exit\n"
 	      "  --interval S           seconds between updates (default 0.5)\n"
@@ -141,12 +144,32 @@ static int parse_positive(const char *opt, const char *s, double *out)
 	return 0;
 }
 
+/* What was refused so far: messages that are not their channel's type, and
+ * datagrams that were not valid LCM (by reason). */
+static void report_bad(const cdw_rx *rx, long bad)
+{
+	const cdw_stats *s = cdw_rx_stats(rx);
+	uint64_t wb = cdw_stats_bad(s);
+	if (!bad && !wb)
+		return;
+	fprintf(stderr, "contactd-monitor: %ld messages did not decode (another type on these channels?), "
+		"%llu datagrams were not valid LCM", bad, (unsigned long long)wb);
+	const char *sep = " (";
+	for (int i = 0; i < CDW_DROP_N; i++)
+		if (i != CDW_DROP_UNSUBSCRIBED && s->drops[i]) {
+			fprintf(stderr, "%s%s: %llu", sep, cdw_drop_name((cdw_drop)i), (unsigned long long)s->drops[i]);
+			sep = "; ";
+		}
+	fprintf(stderr, "%s\n", *sep == ';' ? ")" : "");
+}
+
 int main(int argc, char **argv)
 {
-	enum { O_CONFIG = 256, O_URL, O_JSON, O_ONCE, O_INTERVAL, O_TIMEOUT, O_COUNT, O_CH_S, O_CH_R, O_CH_C };
+	enum { O_CONFIG = 256, O_URL, O_NET, O_JSON, O_ONCE, O_INTERVAL, O_TIMEOUT, O_COUNT, O_CH_S, O_CH_R, O_CH_C };
 	static const struct option opts[] = {
 		{ "config", required_argument, 0, O_CONFIG },
 		{ "url", required_argument, 0, O_URL },
+		{ "network", no_argument, 0, O_NET },
 		{ "json", no_argument, 0, O_JSON },
 		{ "once", no_argument, 0, O_ONCE },
 		{ "interval", required_argument, 0, O_INTERVAL },
@@ -159,7 +182,7 @@ int main(int argc, char **argv)
 		{ 0, 0, 0, 0 },
 	};
 	const char *config = NULL, *url = NULL, *chs = NULL, *chr = NULL, *chc = NULL;
-	int json = 0, once = 0;
+	int json = 0, once = 0, network = 0;
 	long count = 0;
 	double interval = 0.5, timeout = 5.0;
 	int o;
@@ -167,6 +190,7 @@ int main(int argc, char **argv)
 		switch (o) {
 		case O_CONFIG: config = optarg; break;
 		case O_URL: url = optarg; break;
+		case O_NET: network = 1; break;
 		case O_JSON: json = 1; break;
 		case O_ONCE: once = 1; break;
 		case O_INTERVAL: if (parse_positive("--interval", optarg, &interval)) return 1; break;
@@ -214,10 +238,10 @@ int main(int argc, char **argv)
 	if (chc)
 		snprintf(lc.contacts, sizeof lc.contacts, "%s", chc);
 
-	lcm_t *lcm = lcm_create(lc.url[0] ? lc.url : NULL);
-	if (!lcm) {
-		fprintf(stderr, "contactd-monitor: cannot open LCM at '%s' (multicast route on this host? see docs/lcm.md)\n",
-			lc.url[0] ? lc.url : getenv("LCM_DEFAULT_URL") ? getenv("LCM_DEFAULT_URL") : "(LCM default)");
+	cdw_rx_opts ro = { .local_only = !(network || cdt_lcmconf_network(&lc)) };
+	cdw_rx *rx = cdw_rx_open(lc.url[0] ? lc.url : NULL, &ro, err, sizeof err);
+	if (!rx) {
+		fprintf(stderr, "contactd-monitor: %s\n", err);
 		return 1;
 	}
 	cdt_view v;
@@ -228,11 +252,12 @@ int main(int argc, char **argv)
 	snprintf(v.ch_contacts, sizeof v.ch_contacts, "%s", lc.contacts);
 	raw_slot st = { 0 }, re = { 0 }, co = { 0 };
 	long bad = 0, bad_reported = 0;
-	lcm_subscribe(lcm, lc.status, on_raw, &st);
-	lcm_subscription_t *rs = lcm_subscribe(lcm, lc.residual, on_raw, &re);
-	lcm_subscribe(lcm, lc.contacts, on_raw, &co);
-	/* Only the newest residual matters: a short queue drops old ones under load. */
-	lcm_subscription_set_queue_capacity(rs, 64);
+	if (cdw_rx_subscribe(rx, lc.status, on_raw, &st) || cdw_rx_subscribe(rx, lc.residual, on_raw, &re) ||
+	    cdw_rx_subscribe(rx, lc.contacts, on_raw, &co)) {
+		fprintf(stderr, "contactd-monitor: a channel name LCM cannot carry (1 to %d characters)\n", CDW_CHANNEL_MAX);
+		cdw_rx_close(rx);
+		return 1;
+	}
 	if (!once)
 		fprintf(stderr, "contactd-monitor: listening on %s (%s, %s, %s)\n",
 			v.url[0] ? v.url : "(LCM default URL)", lc.status, lc.residual, lc.contacts);
@@ -245,7 +270,7 @@ int main(int argc, char **argv)
 	signal(SIGPIPE, SIG_IGN);
 
 	int tty = !json && isatty(STDOUT_FILENO);
-	int fd = lcm_get_fileno(lcm);
+	int fd = cdw_rx_fd(rx);
 	double t0 = now_s(), next = t0 + interval, complete_at = 0;
 	long updates = 0;
 	int rc = 0;
@@ -267,8 +292,9 @@ int main(int argc, char **argv)
 			rc = 1;
 			break;
 		}
-		if (n > 0 && lcm_handle(lcm) != 0) {
-			fprintf(stderr, "contactd-monitor: lcm_handle failed\n");
+		int hr;
+		if (n > 0 && (hr = cdw_rx_handle(rx)) < 0) {
+			fprintf(stderr, "contactd-monitor: receiving from LCM failed: %s\n", strerror(-hr));
 			rc = 1;
 			break;
 		}
@@ -296,8 +322,7 @@ int main(int argc, char **argv)
 			if (!done && now - t0 < timeout)
 				continue;
 			take(&v, &st, &re, &co, &bad);
-			if (bad)
-				fprintf(stderr, "contactd-monitor: %ld messages did not decode (another type on these channels?)\n", bad);
+			report_bad(rx, bad);
 			cdt_view_tick_rate(&v, now);
 			if (json)
 				cdt_view_json(stdout, &v, now);
@@ -318,9 +343,10 @@ int main(int argc, char **argv)
 		if (next < now)
 			next = now + interval;
 		take(&v, &st, &re, &co, &bad);
-		if (bad != bad_reported) {
-			fprintf(stderr, "contactd-monitor: %ld messages did not decode (another type on these channels?)\n", bad);
-			bad_reported = bad;
+		long nb = bad + (long)cdw_stats_bad(cdw_rx_stats(rx));
+		if (nb != bad_reported) {
+			report_bad(rx, bad);
+			bad_reported = nb;
 		}
 		cdt_view_tick_rate(&v, now);
 		if (json) {
@@ -338,7 +364,7 @@ int main(int argc, char **argv)
 			break;
 	}
 	cdt_view_free(&v);
-	lcm_destroy(lcm);
+	cdw_rx_close(rx);
 	free(st.buf);
 	free(re.buf);
 	free(co.buf);

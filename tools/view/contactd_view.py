@@ -91,9 +91,15 @@ class Live:
 
     KEEP_S = 0.01
 
-    def __init__(self, url, channels, segments):
-        import lcm
-        self.lc = lcm.LCM(url)
+    def __init__(self, url, channels, segments, local_only=True):
+        # contactd's own receiver (wire/lcmwire.py): every length checked,
+        # loopback only by default; the lcm package's C receive path is not used.
+        sys.path.insert(0, os.path.join(REPO, "wire"))
+        import lcmwire
+        try:
+            self.lc = lcmwire.Receiver(url or None, local_only=local_only)
+        except ValueError as e:     # the URL
+            raise OSError(str(e)) from None
         self.channels, self.segments = channels, segments
         self.lock = threading.Lock()
         self.received = {"residual": 0, "contacts": 0, "status": 0}
