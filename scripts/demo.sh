@@ -7,7 +7,7 @@
 #   3. live, on real SocketCAN (scripts/can-env.sh: host vcan in a private
 #      network, or the user-mode kernel): contactd at 8 kHz on vcan0..vcan3,
 #      contactd-monitor's live view, contactd-replay putting the frames on the
-#      buses at their 125 us spacing, lcm-logger recording;
+#      buses at their 125 us spacing, contactd-logger recording;
 #   4. the contacts found, against the truth: segment, link, point error (mm),
 #      detection delay (ticks), false positives — offline and live;
 #   5. PNG plots under build/demo/.

@@ -17,6 +17,10 @@ static int seen_mask, wanted;
 static void on_msg(const lcm_recv_buf_t *rbuf, const char *channel, void *user)
 {
 	(void)user;
+	/* What liblcm hands on when a datagram lies about its lengths
+	 * (tests/hil/daemon_security.py wire shows it). */
+	if (rbuf->data_size > 65536)
+		fprintf(stderr, "bed_lcm: %s: data_size %u\n", channel, rbuf->data_size);
 	char text[64];
 	int n = rbuf->data_size < (int)sizeof text - 1 ? (int)rbuf->data_size : (int)sizeof text - 1;
 	memcpy(text, rbuf->data, (size_t)n);

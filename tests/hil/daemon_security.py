@@ -12,6 +12,17 @@
                                  reset flood refused and counted in status_t; a signed
                                  command from a non-loopback source never reaches the
                                  daemon (its socket filter); the monitor shows it all
+  daemon_security.py wire        the two datagrams that crash liblcm subscribers (a
+                                 fragment at offset 0xFFFFFF00; a channel without its
+                                 NUL) on every channel, from this host and from
+                                 another, against the daemon with commands on, the
+                                 monitor, both supervisors, both command clients,
+                                 contactd-view's server and contactd-logger: all
+                                 keep running and working, from another host nothing
+                                 arrives; a plain liblcm subscriber dies of them
+  daemon_security.py wire-open   the same from another host with the group opened
+                                 (--network, lcm.network: true): it arrives, is
+                                 refused, and nothing dies of it
   daemon_security.py exposure    a group routed elsewhere than loopback refuses the
                                  start (with the fix in the message) unless lcm.network
   daemon_security.py signals     SIGHUP with a broken configuration keeps it running;
@@ -22,7 +33,8 @@ import json, os, signal, socket, struct, subprocess, sys, tempfile, threading, t
 
 sys.path.insert(0, "build/gen/python")
 sys.path.insert(0, "tests/hil")
-import lcm  # noqa: E402
+sys.path.insert(0, "wire")
+import lcmwire  # noqa: E402
 from contactd import ack_t, command_t, contacts_t, status_t  # noqa: E402
 import daemon_hil as dh  # noqa: E402
 
@@ -49,8 +61,10 @@ def decoded(cls, data):
 
 
 class Sub:
+    """The test's own subscriber: it must survive what it checks (wire/lcmwire.py)."""
+
     def __init__(self):
-        self.lc = lcm.LCM(URL)
+        self.lc = lcmwire.Receiver(URL)
         self.status, self.acks, self.contacts = [], [], []
         self.lc.subscribe("CONTACTD_STATUS", lambda c, d: self._add(self.status, status_t, d))
         self.lc.subscribe("CONTACTD_ACK", lambda c, d: self._add(self.acks, ack_t, d))
@@ -157,8 +171,11 @@ class Remote:
         subprocess.run(["nsenter", "-t", str(self.ns.pid), "-n"] + cmd, check=True)
 
     def send(self, data, host, port):
-        self.nsx([dh.sys.executable, "-c", "import socket,sys; s=socket.socket(socket.AF_INET,socket.SOCK_DGRAM); "
-                  "s.sendto(bytes.fromhex(sys.argv[1]), (sys.argv[2], int(sys.argv[3])))", data.hex(), host, str(port)])
+        """One datagram, or a list of them in order (one process for all)."""
+        many = data if isinstance(data, list) else [data]
+        self.nsx([dh.sys.executable, "-c", "import socket,sys,time; s=socket.socket(socket.AF_INET,socket.SOCK_DGRAM)\n"
+                  "for h in sys.argv[3].split(','): s.sendto(bytes.fromhex(h), (sys.argv[1], int(sys.argv[2]))); "
+                  "time.sleep(0.002)", host, str(port), ",".join(d.hex() for d in many)])
 
     def __exit__(self, *a):
         subprocess.run(["ip", "link", "del", "cdv0"], stderr=subprocess.DEVNULL)
@@ -183,7 +200,7 @@ def crafted():
 
 
 def send_crafted(times=20):
-    lc = lcm.LCM(URL)
+    lc = lcmwire.Sender(URL)
     for _ in range(times):
         for ch, ds in crafted().items():
             for data in ds:
@@ -279,7 +296,7 @@ def mode_commands(d):
     check(rc1 == 1 and rc2 == 1 and "seq not above" in out, "a replayed seq refused (%r)" % out)
     # A reset flood at 200 Hz: all but the first refused.
     import command as cl   # tools/examples/command.py
-    lc = lcm.LCM(URL)
+    lc = lcmwire.Sender(URL)
     t0 = time.time_ns() // 1000
     for k in range(20):
         m = command_t()
@@ -348,6 +365,228 @@ def mode_commands(d):
     check(stop(p, d) == 0, "exits 0")
     sub.close()
 
+CHANNELS = ["CONTACTD_COMMAND", "CONTACTD_STATUS", "CONTACTD_CONTACTS", "CONTACTD_RESIDUAL", "CONTACTD_ACK",
+            "CONTACTD_EVENTS"]
+
+
+def attacks(seq):
+    """The two datagrams of the report on every channel: the 23-byte kind (a
+    header and the channel without its NUL, no payload: liblcm hands on
+    data_size 4294967295) first, then the fragment pair (1000 bytes
+    announced, then a fragment at offset 0xFFFFFF00: liblcm's 32-bit bounds
+    check wraps and memcpy writes 4 GiB away)."""
+    out = [struct.pack(">II", lcmwire.MAGIC_SHORT, seq) + ch.encode() for ch in CHANNELS]
+    for k, ch in enumerate(CHANNELS):
+        out.append(struct.pack(">IIIIHH", lcmwire.MAGIC_FRAG, seq + k, 1000, 0, 0, 2) + ch.encode() + b"\0" + bytes(100))
+        out.append(struct.pack(">IIIIHH", lcmwire.MAGIC_FRAG, seq + k, 1000, 0xFFFFFF00, 1, 2) + bytes(300))
+    return out
+
+
+def send_local(data, times=5):
+    """To the group and straight to the port on 127.0.0.1, from one socket."""
+    s4 = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+    for _ in range(times):
+        for d in data:
+            s4.sendto(d, ("239.255.76.67", PORT))
+            time.sleep(0.002)
+            s4.sendto(d, ("127.0.0.1", PORT))
+            time.sleep(0.002)
+    s4.close()
+
+
+class Programs:
+    """Every contactd program that listens, started on the bed's group."""
+
+    def __init__(self, d, tag, net=False, view=True):
+        self.d, self.tag, self.procs, self.logs = d, tag, {}, {}
+        extra = ["--network"] if net else []
+        py = dh.sys.executable
+        self.start("contactd-monitor", [BIN + "/contactd-monitor", "--url", URL, "--json", "--interval", "0.2"] + extra)
+        self.start("C supervisor", [BIN + "/contactd-supervisor-example", "--url", URL, "--json", "--every"] + extra)
+        self.start("Python supervisor", [py, "tools/examples/supervisor.py", "--url", URL, "--json", "--every"] + extra)
+        self.rec = os.path.join(d, "rec-%s.lcm" % tag)
+        self.start("contactd-logger", [BIN + "/contactd-logger", "--url", URL, "--force", self.rec] + extra)
+        if view:
+            self.start("contactd-view", [BIN + "/contactd-view", "--live", "--url", URL, "--port", "0"])
+
+    def start(self, name, cmd):
+        out = open(os.path.join(self.d, "%s-%s.out" % (name.replace(" ", "_"), self.tag)), "w+")
+        err = open(os.path.join(self.d, "%s-%s.err" % (name.replace(" ", "_"), self.tag)), "w+")
+        self.procs[name] = subprocess.Popen(cmd, stdout=out, stderr=err)
+        self.logs[name] = (out, err)
+
+    def text(self, name, which=1):
+        f = self.logs[name][which]
+        f.flush()
+        with open(f.name) as g:
+            return g.read()
+
+    def view_base(self):
+        for _ in range(1200):   # a minute: the bed is slow to start Python
+            m = __import__("re").search(r"open (http://\S+)", self.text("contactd-view", 0))
+            if m:
+                return m.group(1)
+            time.sleep(0.05)
+        return None
+
+    def alive(self):
+        return {n: p.poll() for n, p in self.procs.items()}
+
+    def stop(self):
+        for name, p in self.procs.items():
+            p.send_signal(signal.SIGINT if name == "contactd-logger" else signal.SIGTERM)
+        rcs = {}
+        for name, p in self.procs.items():
+            try:
+                rcs[name] = p.wait(timeout=15)
+            except subprocess.TimeoutExpired:
+                p.kill()
+                rcs[name] = "hung"
+        return rcs
+
+
+def refusals(progs):
+    """What each program said it refused (stderr), by program."""
+    keys = ("not valid LCM", "did not decode", "refused")
+    return {n: any(k in progs.text(n) for k in keys) for n in ("contactd-monitor", "C supervisor",
+                                                              "Python supervisor")}
+
+
+def monitor_status_count(progs):
+    for line in reversed(progs.text("contactd-monitor", 0).splitlines()):
+        try:
+            return json.loads(line)["received"]["status"]
+        except (ValueError, KeyError):
+            continue
+    return -1
+
+
+def mode_wire(d):
+    sub = Sub()
+    cfg, key = with_commands(d)
+    p = start(d, cfg)
+    check(wait_status(sub), "status from the daemon (commands on)")
+    progs = Programs(d, "local")
+    base = progs.view_base()
+    check(base is not None, "contactd-view --live serves (%s)" % base)
+    time.sleep(2.0)
+    # Both command clients wait for an ack that does not come (their command
+    # goes to a channel nobody reads) while the datagrams arrive.
+    nobody = os.path.join(d, "nobody.yaml")
+    with open(nobody, "w") as f:
+        f.write(open(cfg).read().replace("command: CONTACTD_COMMAND", "command: CONTACTD_NOBODY"))
+    waiting = [subprocess.Popen(c + ["--key", key, "--config", nobody, "--url", URL, "--timeout", "6", "tare"],
+                                stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+               for c in ([BIN + "/contactd-command"], [dh.sys.executable, "tools/examples/command.py"])]
+    time.sleep(0.5)
+    before = len(sub.status)
+    s0 = sub.latest()
+    # From another host first: nothing of it may reach any program.
+    with Remote() as r:
+        r.send(attacks(100) * 3, "10.9.0.1", PORT)
+        time.sleep(1.0)
+    check(all(v is None for v in progs.alive().values()) and p.poll() is None,
+          "datagrams from another host: every program still runs (%s)" % progs.alive())
+    check(not any(refusals(progs).values()), "and none of them received any (the loopback filter): %s" %
+          refusals(progs))
+    s1 = sub.latest()
+    check(s0 is not None and s1 is not None and s1.commands_malformed == s0.commands_malformed,
+          "the daemon received none either (commands_malformed %s -> %s)" %
+          (s0.commands_malformed if s0 else None, s1.commands_malformed if s1 else None))
+    # A plain liblcm subscriber beside them (it waits 10 s at most): the negative control.
+    ctl = [subprocess.Popen([BIN + "/hil/bed_lcm", "sub", ch, "3"], stdout=subprocess.DEVNULL,
+                            stderr=subprocess.PIPE, text=True) for ch in ("CONTACTD_EVENTS", "CONTACTD_ACK")]
+    for c in ctl:
+        c.stderr.readline()   # "ready"
+    t_attack = time.time_ns() // 1000
+    m0 = monitor_status_count(progs)
+    send_local(attacks(200))
+    time.sleep(2.0)
+    alive = progs.alive()
+    check(p.poll() is None, "the daemon with commands on survived both datagrams on every channel")
+    check(len(sub.status) > before, "and still publishes")
+    s2 = sub.latest()
+    check(s2 is not None and s2.commands_malformed > s1.commands_malformed and s2.commands_received == 0,
+          "the daemon counted them as malformed (%s), none taken for a command" %
+          (s2.commands_malformed if s2 else None))
+    for name, rc in alive.items():
+        check(rc is None, "%s survived both datagrams on every channel (%s)" % (name, rc))
+    check(all(refusals(progs).values()), "monitor and both supervisors said what they refused: %s" %
+          {n: progs.text(n).strip().splitlines()[-1:] for n in refusals(progs)})
+    time.sleep(1.0)
+    check(monitor_status_count(progs) > m0, "the monitor still takes status messages (%d -> %d)" %
+          (m0, monitor_status_count(progs)))
+    for name in ("C supervisor", "Python supervisor"):
+        n1 = len(progs.text(name, 0).splitlines())
+        time.sleep(0.5)
+        check(len(progs.text(name, 0).splitlines()) > n1, "%s still decides on contacts_t" % name)
+    try:
+        with __import__("urllib.request").request.urlopen(base + "api/state", timeout=10) as f:
+            st = json.loads(f.read())
+        check(st["received"]["status"] > 0, "contactd-view's server still answers and receives (%s)" %
+              st["received"])
+    except Exception as e:   # noqa: BLE001 (any failure is the finding)
+        check(False, "contactd-view's server still answers (%s)" % e)
+    for w, name in zip(waiting, ("C", "Python")):
+        out, err = w.communicate(timeout=20)
+        check(w.returncode == 2 and "no ack" in err, "%s command client waited through them and ended as it "
+              "should with no ack (exit %s, %r)" % (name, w.returncode, err.strip()[-120:]))
+    for name, kind in (("C", "C"), ("Python", "Python")):
+        rc, out = client(kind, key, "set_thresholds", "ee_ft", "20", "12", "5", "3", client_name="after-" + name)
+        check(rc == 0 and out.startswith("ok"), "%s command client works after them (%d %r)" % (name, rc, out[-120:]))
+    rcs = progs.stop()
+    check(rcs["contactd-logger"] == 0, "contactd-logger ends 0 on SIGINT (%s)" % rcs["contactd-logger"])
+    import lcm   # an independent reader of the log (liblcm's)
+    late = [e for e in lcm.EventLog(progs.rec, "r") if e.timestamp > t_attack + 500000]
+    check(any(e.channel == "CONTACTD_STATUS" for e in late),
+          "contactd-logger recorded on after them (%d messages after the attack)" % len(late))
+    check("datagrams refused" in progs.text("contactd-logger") and
+          " 0 datagrams refused" not in progs.text("contactd-logger"),
+          "and said how many it refused (%r)" % progs.text("contactd-logger").strip().splitlines()[-1:])
+    for c, ch in zip(ctl, ("CONTACTD_EVENTS", "CONTACTD_ACK")):
+        try:
+            c.wait(timeout=5)
+        except subprocess.TimeoutExpired:
+            c.kill()
+            c.wait()
+        err = c.stderr.read()
+        check(c.returncode == -signal.SIGSEGV, "negative control: a plain liblcm subscriber to %s dies of them "
+              "(SIGSEGV; got %s)" % (ch, c.returncode))
+        # (The 23-byte datagram makes liblcm read the channel past the datagram,
+        # into whatever its ring buffer holds: what it then hands on varies.)
+        if "data_size" in err:
+            print("note: liblcm handed a subscriber of %s %s" % (ch, err.strip().splitlines()[-1]))
+    check(stop(p, d) == 0, "the daemon exits 0")
+    sub.close()
+
+
+def mode_wire_open(d):
+    """Negative control of the loopback filter: opened deliberately, the other
+    host's datagrams do arrive (and are refused), and nothing dies of them."""
+    sub = Sub()
+    cfg, key = with_commands(d)
+    net = os.path.join(d, "cmdnet2.yaml")
+    with open(net, "w") as f:
+        f.write(open(cfg).read().replace("  network: false\n", "  network: true\n"))
+    p = start(d, net)
+    check(wait_status(sub), "status from the daemon with lcm.network: true")
+    progs = Programs(d, "net", net=True, view=False)
+    time.sleep(3.0)
+    with Remote() as r:
+        r.send(attacks(300) * 3, "10.9.0.1", PORT)
+        time.sleep(1.5)
+    s3 = sub.latest()
+    got = refusals(progs)
+    got["contactd"] = bool(s3 and s3.commands_malformed > 0)
+    check(p.poll() is None and all(v is None for v in progs.alive().values()),
+          "opened (--network, lcm.network: true), every program survives the other host's datagrams (%s)" %
+          progs.alive())
+    check(any(got.values()), "negative control: opened, the other host's datagrams do arrive (refused by %s)" %
+          [n for n, v in got.items() if v])
+    progs.stop()
+    check(stop(p, d) == 0, "exits 0")
+    sub.close()
+
 
 def mode_exposure(d):
     cfg = config(d)
@@ -402,7 +641,8 @@ def mode_signals(d):
 
 def main():
     mode = sys.argv[1] if len(sys.argv) > 1 else ""
-    fn = {"datagrams": mode_datagrams, "commands": mode_commands, "exposure": mode_exposure,
+    fn = {"datagrams": mode_datagrams, "commands": mode_commands, "exposure": mode_exposure, "wire": mode_wire,
+          "wire-open": mode_wire_open,
           "signals": mode_signals}.get(mode)
     if not fn:
         sys.exit(__doc__)

@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # contactd-view live against the demo's live part (tools/demo/live.sh: the
-# daemon on the vcan buses, contactd-replay, lcm-logger) inside the CAN bed:
-# what the view streams to its page is what lcm-logger recorded.
+# daemon on the vcan buses, contactd-replay, contactd-logger) inside the CAN bed:
+# what the view streams to its page is what contactd-logger recorded.
 . "$(dirname "$0")/../unit/tools/env.sh"
 [ -n "${CONTACTD_CANENV:-}" ] || { echo "t_tools_view_live.sh needs the CAN environment: tests/hil/run.sh t_tools_view_live.sh"; exit 1; }
 for f in build/bin/contactd build/bin/contactd-sim build/bin/contactd-replay build/bin/contactd-view; do

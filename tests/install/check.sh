@@ -12,7 +12,7 @@ check() { if eval "$2"; then pass=$((pass+1)); else fail=$((fail+1)); echo "inst
 make -s install DESTDIR="$dest" PREFIX=/opt/cdtest > "$dest.log" 2>&1
 check "make install succeeds" '[ $? -eq 0 ] || { cat "$dest.log"; false; }'
 rm -f "$dest.log"
-for b in contactd contactd-model contactd-dbc contactd-monitor contactd-replay contactd-command; do
+for b in contactd contactd-model contactd-dbc contactd-monitor contactd-replay contactd-command contactd-logger; do
   check "bin/$b installed executable" "[ -x '$dest/opt/cdtest/bin/$b' ]"
 done
 unit=$dest/opt/cdtest/lib/systemd/system/contactd.service

@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # The live half of the demo, run by scripts/demo.sh inside scripts/can-env.sh
 # (vcan0..vcan3 up, loopback multicast, LCM_DEFAULT_URL with ttl=0):
-#   lcm-logger records every LCM message, contactd runs live at 8 kHz on the
+#   contactd-logger records every LCM message, contactd runs live at 8 kHz on the
 #   vcan buses, contactd-monitor shows what it publishes, contactd-replay puts
 #   the scenario's frames on the buses at their recorded 125 us spacing.
 # Usage: tools/demo/live.sh SCENARIO_DIR OUT_DIR
@@ -66,7 +66,7 @@ if [ -f "$cmds" ]; then
          "so they land at other log times here; tests/hil/daemon_payload.py plays the log in parts instead)"
 fi
 
-lcm-logger -q -f --lcm-url="$url" "$out/live.lcm" &
+build/bin/contactd-logger --quiet --force --url "$url" "$out/live.lcm" &
 pids+=($!)
 logger_pid=$!
 
@@ -137,6 +137,6 @@ if ! stop_within $daemon_pid TERM 10; then
   echo "demo: contactd did not stop within 10 s of SIGTERM and was killed"; rc=1
 fi
 sleep 0.3
-stop_within $logger_pid INT 5 || echo "demo: lcm-logger had to be killed"
+stop_within $logger_pid INT 5 || echo "demo: contactd-logger had to be killed"
 tail -n 3 "$out/contactd.err" | sed 's/^/  /'
 exit $rc

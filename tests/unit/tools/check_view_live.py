@@ -2,7 +2,7 @@
 on tests/scenarios/multi_contact.yaml, first 2.2 s: the three contacts),
 inside the CAN bed. The view's event stream (/api/live, what its page
 receives) is read here; every residual frame and contacts message in it must
-equal lcm-logger's record of the same tick, and the contacts must be there.
+equal contactd-logger's record of the same tick, and the contacts must be there.
 
   check_view_live.py URL"""
 import json
@@ -99,7 +99,7 @@ if os.path.exists(log_path):
             m = contacts_t.decode(ev.data)
             con[m.tick] = m
     ev_log.close()
-check(len(res) > 0, f"lcm-logger recorded the live run ({len(res)} residuals, {len(con)} contacts messages)")
+check(len(res) > 0, f"contactd-logger recorded the live run ({len(res)} residuals, {len(con)} contacts messages)")
 frames = [f for b in batches if "frames" in b for f in b["frames"]]
 cmsgs = [c for b in batches if "contacts" in b for c in b["contacts"]]
 rcv = state.get("received", {})
@@ -107,20 +107,20 @@ check(len(frames) > 20 and rcv.get("status", 0) > 0,
       f"the view streamed {len(frames)} residual frames and {len(cmsgs)} contacts messages "
       f"in {len(batches)} batches (its subscriber received {rcv})")
 # Both listen on the same group, and in the user-mode kernel's one slow CPU
-# either may miss datagrams (lcm-logger there records only part of them):
+# either may miss datagrams (the logger there records only part of them):
 # what both have must be equal, and there must be enough of it.
 both = [f for f in frames if f["tick"] in res]
 same = all(f["q"] == list(res[f["tick"]].q) and f["joint_residual"] == list(res[f["tick"]].joint_residual)
            for f in both)
 check(len(both) >= 20 and same,
-      f"residual frames equal lcm-logger's of the same tick ({len(both)} of {len(frames)} compared)")
+      f"residual frames equal contactd-logger's of the same tick ({len(both)} of {len(frames)} compared)")
 bothc = [c for c in cmsgs if c["tick"] in con]
 samec = all([(k["segment"], k["link"], k["point_base"], k["force_base"]) for k in c["contacts"]] ==
             [(k.segment, k.link, list(k.point_base), list(k.force_base)) for k in con[c["tick"]].contacts]
             for c in bothc)
 segs = sorted({k["segment"] for c in cmsgs for k in c["contacts"]})
 logsegs = sorted({k.segment for m in con.values() for k in m.contacts})
-check(len(bothc) >= 20 and samec, f"contacts messages equal lcm-logger's of the same tick ({len(bothc)} of {len(cmsgs)} compared)")
-check(segs and segs == logsegs, f"the view saw contacts on {segs} (lcm-logger: {logsegs})")
+check(len(bothc) >= 20 and samec, f"contacts messages equal contactd-logger's of the same tick ({len(bothc)} of {len(cmsgs)} compared)")
+check(segs and segs == logsegs, f"the view saw contacts on {segs} (contactd-logger: {logsegs})")
 print(f"view live: {0 if failures else 1} passed, {1 if failures else 0} failed")
 sys.exit(1 if failures else 0)
