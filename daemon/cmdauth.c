@@ -1,5 +1,6 @@
 /* Authentication of commands: see cmdauth.h. */
 #include "daemon/cmdauth.h"
+#include "wire/sign.h"
 
 #include <errno.h>
 #include <fcntl.h>
@@ -10,89 +11,10 @@
 #include <unistd.h>
 #include <sodium.h>
 
-static int hexval(int c)
-{
-	if (c >= '0' && c <= '9')
-		return c - '0';
-	if (c >= 'a' && c <= 'f')
-		return c - 'a' + 10;
-	if (c >= 'A' && c <= 'F')
-		return c - 'A' + 10;
-	return -1;
-}
-
 int cdd_key_load(const char *path, cdd_key *k, char *err, size_t errlen)
 {
 	memset(k, 0, sizeof *k);
-	int fd = open(path, O_RDONLY | O_CLOEXEC | O_NOFOLLOW);
-	if (fd < 0) {
-		int e = errno;
-		snprintf(err, errlen, "%s: cannot open the command key: %s", path, strerror(e));
-		return e == ENOENT ? -ENOENT : -EACCES;
-	}
-	struct stat st;
-	int rc = 0;
-	char text[4 * CDD_KEY_MAX + 2];
-	ssize_t n = 0;
-	if (fstat(fd, &st) != 0 || !S_ISREG(st.st_mode)) {
-		snprintf(err, errlen, "%s: expected a regular file for the command key", path);
-		rc = -EINVAL;
-		goto out;
-	}
-	/* A key others can read is a key others have. */
-	if (st.st_mode & (S_IRWXG | S_IRWXO)) {
-		snprintf(err, errlen, "%s: expected a key readable by its owner only (mode 0600 or 0400), got mode %04o; "
-			 "chmod 600 it", path, (unsigned)(st.st_mode & 07777));
-		rc = -EPERM;
-		goto out;
-	}
-	if (st.st_uid != geteuid()) {
-		snprintf(err, errlen, "%s: expected a key owned by the user contactd runs as (uid %u), got uid %u", path,
-			 (unsigned)geteuid(), (unsigned)st.st_uid);
-		rc = -EPERM;
-		goto out;
-	}
-	n = read(fd, text, sizeof text - 1);
-	if (n < 0) {
-		snprintf(err, errlen, "%s: cannot read the command key: %s", path, strerror(errno));
-		rc = -EACCES;
-		goto out;
-	}
-	text[n] = 0;
-	size_t digits = 0;
-	int hi = -1;
-	for (ssize_t i = 0; i < n; i++) {
-		int c = (unsigned char)text[i];
-		if (c == ' ' || c == '\t' || c == '\n' || c == '\r')
-			continue;
-		int v = hexval(c);
-		if (v < 0 || digits / 2 >= CDD_KEY_MAX) {
-			snprintf(err, errlen, "%s: expected %d..%d hexadecimal digits, got %s", path, 2 * CDD_KEY_MIN,
-				 2 * CDD_KEY_MAX, v < 0 ? "another character" : "more");
-			rc = -EINVAL;
-			goto out;
-		}
-		if (hi < 0) {
-			hi = v;
-		} else {
-			k->key[digits / 2] = (unsigned char)(hi << 4 | v);
-			hi = -1;
-		}
-		digits++;
-	}
-	if (n == (ssize_t)sizeof text - 1 || hi >= 0 || digits / 2 < CDD_KEY_MIN) {
-		snprintf(err, errlen, "%s: expected %d..%d hexadecimal digits (an even number), got %zu", path,
-			 2 * CDD_KEY_MIN, 2 * CDD_KEY_MAX, digits);
-		rc = -EINVAL;
-		goto out;
-	}
-	k->len = digits / 2;
-out:
-	sodium_memzero(text, sizeof text);
-	close(fd);
-	if (rc)
-		sodium_memzero(k, sizeof *k);
-	return rc;
+	return cdw_keyfile_read(path, "the command key", true, k->key, CDD_KEY_MIN, CDD_KEY_MAX, &k->len, err, errlen);
 }
 
 int cdd_cmd_mac(const cdd_key *k, const contactd_command_t *m, unsigned char mac[CDD_MAC_BYTES])

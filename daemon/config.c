@@ -696,10 +696,24 @@ static int check_url(cdd_yaml *y, yaml_node_t *n, cdd_config *c)
 	return 0;
 }
 
+/* A file named in the configuration: absolute, or relative to its directory. */
+static int config_path(cdd_yaml *y, yaml_node_t *n, const cdd_config *c, const char *key, const char *path,
+		       const char *raw, char *out, size_t outlen)
+{
+	if (!raw[0])
+		return 0;
+	if ((raw[0] == '/' ? snprintf(out, outlen, "%s", raw) : snprintf(out, outlen, "%s/%s", c->dir, raw)) >=
+	    (int)outlen)
+		return cdd_yaml_error(y, cdd_yaml_get(y, n, key), path, "expected a shorter path, got %zu characters",
+				      strlen(raw));
+	return 0;
+}
+
 static int parse_lcm(cdd_yaml *y, yaml_node_t *n, cdd_config *c)
 {
 	static const char *const keys[] = { "url", "channels", "residual_decimation", "status_hz",
-		"contacts_hz", "network", NULL };
+		"contacts_hz", "network", "sign_key", "public_key", NULL };
+	char sk[PATH_MAX] = "", pk[PATH_MAX] = "";
 	static const char *const ckeys[] = { "residual", "contacts", "status", "command", "ack", "events", NULL };
 	if (cdd_yaml_check_keys(y, n, "lcm", keys))
 		return -EINVAL;
@@ -707,8 +721,14 @@ static int parse_lcm(cdd_yaml *y, yaml_node_t *n, cdd_config *c)
 	    opt_int(y, n, "lcm", "residual_decimation", 1, 1000000, &c->lcm.residual_decimation) ||
 	    opt_double(y, n, "lcm", "status_hz", 0.1, 1000, &c->lcm.status_hz) ||
 	    opt_double(y, n, "lcm", "contacts_hz", 10, 10000, &c->lcm.contacts_hz) ||
-	    opt_bool(y, n, "lcm", "network", &c->lcm.network))
+	    opt_bool(y, n, "lcm", "network", &c->lcm.network) ||
+	    opt_str(y, n, "lcm", "sign_key", sk, sizeof sk) || opt_str(y, n, "lcm", "public_key", pk, sizeof pk) ||
+	    config_path(y, n, c, "sign_key", "lcm.sign_key", sk, c->lcm.sign_key, sizeof c->lcm.sign_key) ||
+	    config_path(y, n, c, "public_key", "lcm.public_key", pk, c->lcm.public_key, sizeof c->lcm.public_key))
 		return -EINVAL;
+	if (c->lcm.public_key[0] && !c->lcm.sign_key[0])
+		return cdd_yaml_error(y, cdd_yaml_get(y, n, "public_key"), "lcm.public_key",
+				      "expected lcm.sign_key beside it (the key the outputs are signed with), got none");
 	if (strncmp(c->lcm.url, "udpm://", 7) && strncmp(c->lcm.url, "memq://", 7) &&
 	    strncmp(c->lcm.url, "file://", 7))
 		return cdd_yaml_error(y, cdd_yaml_get(y, n, "url"), "lcm.url",

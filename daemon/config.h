@@ -103,6 +103,8 @@ typedef struct {
 		double status_hz;       /* status messages per second */
 		double contacts_hz;     /* contacts_t heartbeat, messages per second */
 		bool network;           /* the group may be reached from other hosts */
+		char sign_key[PATH_MAX];  /* Ed25519 seed (hex) the outputs are signed with; "" unsigned */
+		char public_key[PATH_MAX];/* its public half, for the supervisors (checked against it) */
 		bool udpm;              /* url is udpm:// (group/port/ttl below valid) */
 		char group[64];         /* udpm: multicast address */
 		int port;

@@ -31,6 +31,7 @@
 #include "daemon/commands.h"
 #include "daemon/config.h"
 #include "daemon/lcmnet.h"
+#include "daemon/outsign.h"
 #include "daemon/loop.h"
 #include "daemon/notify.h"
 #include "daemon/publish.h"
@@ -227,6 +228,11 @@ static int run_replay(cdd_loop *L, const char *log, const char *out, const cdd_s
 		fprintf(stderr, "contactd: out of memory\n");
 		return 1;
 	}
+	if (cdd_outsign_init(&P, false, err, sizeof err)) {
+		fprintf(stderr, "contactd: %s: %s\n", L->cfg->path, err);
+		cdd_pub_free(&P);
+		return 1;
+	}
 	P.verbose = !quiet;
 	P.streams = *streams;
 	cdd_pub_jsonl_header(&P, L->cfg->path, log);
@@ -316,6 +322,16 @@ static int run_live(cdd_loop *L, bool quiet)
 		return 1;
 	}
 	P.verbose = !quiet;
+	/* Signed outputs: what a supervisor believes (docs/safety.md). */
+	if (cdd_outsign_init(&P, true, err, sizeof err)) {
+		fprintf(stderr, "contactd: %s: %s\n", L->cfg->path, err);
+		cdd_pub_free(&P);
+		lcm_destroy(lcm);
+		return 1;
+	}
+	if (!P.sign)
+		fprintf(stderr, "contactd: warning: lcm.sign_key is not set: the outputs are not signed, and a supervisor "
+			"that checks signatures stops on them (docs/safety.md)\n");
 	cdd_commands CMD;
 	if (cdd_commands_init(&CMD, &P, now_ns(CLOCK_REALTIME), err, sizeof err)) {
 		fprintf(stderr, "contactd: commands.enabled is true and the key cannot be used: %s\n", err);
@@ -543,6 +559,10 @@ int main(int argc, char **argv)
 			status = 1;
 		}
 		memset(&k, 0, sizeof k);
+	}
+	if (check && cdd_outsign_check(&cfg, err, sizeof err)) {
+		fprintf(stderr, "contactd: %s: %s\n", config, err);
+		status = 1;
 	}
 	if (check) {
 		/* Not the configuration's fault, but the start would refuse it. */

@@ -72,9 +72,12 @@ void cdd_pub_free(cdd_pub *P)
 	P->aux_ws = NULL;
 }
 
-/* One encoded message to every sink. */
-static void emit(cdd_pub *P, const char *channel, int len, int64_t utime)
+/* One encoded message to every sink; signed ones get their signature here,
+ * as they are handed on (wire/sign.h: the types end with nsig = 0). */
+static void emit(cdd_pub *P, const char *channel, int len, int64_t utime, bool sign)
 {
+	if (len >= 0 && sign && P->sign)
+		len = cdw_sign(&P->signer, channel, P->buf, (size_t)len, P->bufcap);
 	if (len < 0) {
 		P->publish_errors++;
 		return;
@@ -162,7 +165,7 @@ static void publish_residual(cdd_pub *P, const cdd_record *r)
 	m.sensor_age_us = age;
 	m.sensor_valid = sv;
 	if (to_lcm && lcm_sink(P))
-		emit(P, P->cfg->lcm.ch_residual, ENCODE(P, contactd_residual_t, &m), m.utime);
+		emit(P, P->cfg->lcm.ch_residual, ENCODE(P, contactd_residual_t, &m), m.utime, false);
 
 	cdd_jw w;
 	if (j_res) {
@@ -262,7 +265,9 @@ static void publish_contacts(cdd_pub *P, const cdd_record *r, bool json)
 	char *supp[CD_MAX_SEGMENTS];
 	int n = 0, ns = 0;
 	contactd_contacts_t m;
+	memset(&m, 0, sizeof m);
 	m.seq = ++P->contacts_seq;
+	m.instance = P->instance;
 	P->contacts_sent++;
 	if (!lcm_sink(P) && !json)
 		return;
@@ -300,7 +305,7 @@ static void publish_contacts(cdd_pub *P, const cdd_record *r, bool json)
 	m.ncontacts = n;
 	m.contacts = c;
 	if (lcm_sink(P))
-		emit(P, P->cfg->lcm.ch_contacts, ENCODE(P, contactd_contacts_t, &m), m.utime);
+		emit(P, P->cfg->lcm.ch_contacts, ENCODE(P, contactd_contacts_t, &m), m.utime, true);
 	if (!json)
 		return;
 	cdd_jw w;
@@ -509,7 +514,7 @@ void cdd_pub_status(cdd_pub *P, int64_t t_ns, cdd_status_kind kind)
 	m.payload_changes = P->have_last ? (int64_t)r->payload_changes : 0;
 	m.payload_tick = P->have_last ? r->payload_tick : -1;
 	if (lcm_sink(P))
-		emit(P, P->cfg->lcm.ch_status, ENCODE(P, contactd_status_t, &m), m.utime);
+		emit(P, P->cfg->lcm.ch_status, ENCODE(P, contactd_status_t, &m), m.utime, true);
 	if (!json)
 		return;
 	cdd_jw w;
@@ -676,7 +681,7 @@ static void publish_event(cdd_pub *P, const cdd_event *e)
 		memcpy(m.point_base, e->u.contact.point, sizeof m.point_base);
 		m.from_state = m.to_state = e->state;
 	}
-	emit(P, P->cfg->lcm.ch_events, ENCODE(P, contactd_event_t, &m), m.utime);
+	emit(P, P->cfg->lcm.ch_events, ENCODE(P, contactd_event_t, &m), m.utime, true);
 	P->events_sent++;
 	if (!P->jsonl || !P->streams.events || e->kind == CDD_EV_TRANSITION)
 		return;
@@ -714,6 +719,7 @@ void cdd_pub_ack_values(cdd_pub *P, int64_t t_ns, int64_t seq, const char *clien
 			const char *target, bool ok, const char *reason, const cdd_ack_values *values)
 {
 	contactd_ack_t a;
+	memset(&a, 0, sizeof a);
 	double v[CDD_ACK_VALUES];
 	int nv = ok && values ? values->n : 0;
 	if (nv > CDD_ACK_VALUES)
@@ -730,7 +736,7 @@ void cdd_pub_ack_values(cdd_pub *P, int64_t t_ns, int64_t seq, const char *clien
 	a.reason = (char *)reason;
 	a.nvalues = nv;
 	a.values = v;
-	emit(P, P->cfg->lcm.ch_ack, ENCODE(P, contactd_ack_t, &a), a.utime);
+	emit(P, P->cfg->lcm.ch_ack, ENCODE(P, contactd_ack_t, &a), a.utime, true);
 	char what[128];
 	snprintf(what, sizeof what, "%.40s %lld %.24s%s%.40s", client, (long long)seq, command,
 		 target && target[0] ? " " : "", target ? target : "");

@@ -18,6 +18,7 @@
 #include "daemon/hist.h"
 #include "daemon/loop.h"
 #include "daemon/streams.h"
+#include "wire/sign.h"
 
 /* The command channel's account, kept by daemon/commands.c and published in
  * every status_t (received and rejected include everything). */
@@ -68,6 +69,9 @@ typedef struct {
 
 	unsigned char *buf;         /* encode buffer */
 	size_t bufcap;
+	bool sign;                  /* contacts, status, events and acks signed (daemon/outsign.h) */
+	cdw_signer signer;
+	int64_t instance;           /* contacts_t.instance: random per live start, 0 offline */
 	cd_ws *aux_ws;              /* scratch for the auto-bias model computation */
 
 	cdd_record last;            /* newest record seen, without its out (not copied) */

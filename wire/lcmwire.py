@@ -21,6 +21,7 @@ bytes. A message longer than 65499 bytes with its channel is sent in
 fragments of 65487 bytes, the channel counted in the first.
 """
 import ctypes
+import hashlib
 import os
 import select
 import socket
@@ -360,3 +361,109 @@ class Sender:
     def publish(self, channel, data):
         for d in self.datagrams(channel, data):
             self.sock.sendto(d, self.dest)
+
+
+# ---- signatures on contactd's outputs (wire/sign.h) ----------------------
+
+SIG_BYTES = 64
+SIG_DOMAIN = b"contactd-out-v1\0"
+_sodium = None
+
+
+def _libsodium():
+    """libsodium through ctypes (the library the daemon signs with)."""
+    global _sodium
+    if _sodium is None:
+        import ctypes.util
+        name = ctypes.util.find_library("sodium") or "libsodium.so.23"
+        try:
+            lib = ctypes.CDLL(name)
+        except OSError as e:
+            raise OSError(f"libsodium ({name}) cannot be loaded: {e}; scripts/install-deps.sh installs it") from None
+        if lib.sodium_init() < 0:
+            raise OSError("libsodium does not start")
+        lib.crypto_sign_verify_detached.argtypes = [ctypes.c_char_p, ctypes.c_char_p, ctypes.c_ulonglong,
+                                                    ctypes.c_char_p]
+        _sodium = lib
+    return _sodium
+
+
+def read_key_file(path, what, nbytes, secret=False):
+    """A key file of hexadecimal text (white space ignored), nbytes long;
+    only a regular file of at most 4 KiB is read. Raises ValueError or
+    OSError naming the file."""
+    import stat
+    fd = os.open(path, os.O_RDONLY | os.O_NONBLOCK | os.O_CLOEXEC | os.O_NOFOLLOW)
+    try:
+        st = os.fstat(fd)
+        if not stat.S_ISREG(st.st_mode):
+            raise ValueError(f"{path}: expected a regular file for {what}")
+        if st.st_size > 4096:
+            raise ValueError(f"{path}: expected {what} of at most 4096 bytes, the file has {st.st_size}")
+        if secret and st.st_mode & (stat.S_IRWXG | stat.S_IRWXO):
+            raise ValueError(f"{path}: {what} is readable by group or others (mode {stat.S_IMODE(st.st_mode):04o}); "
+                             "chmod 600 it")
+        text = "".join(os.read(fd, 4096).decode("ascii", "replace").split())
+    finally:
+        os.close(fd)
+    try:
+        key = bytes.fromhex(text)
+    except ValueError:
+        key = b""
+    if len(key) != nbytes:
+        raise ValueError(f"{path}: expected {2 * nbytes} hexadecimal digits for {what}, got {len(text)} characters")
+    return key
+
+
+class Verifier:
+    """Checks contactd's signature on a whole message, with its public key
+    (a file: lcm.public_key). verify() -> "ok", "unsigned" or "bad"."""
+
+    def __init__(self, path):
+        self.pk = read_key_file(path, "contactd's public key", 32)
+        self.lib = _libsodium()
+
+    def verify(self, channel, data):
+        data = bytes(data)
+        if len(data) < 2 + SIG_BYTES:
+            return "unsigned"
+        at = len(data) - 2 - SIG_BYTES
+        if data[at:at + 2] != b"\x00\x40":
+            return "unsigned" if data[-2:] == b"\x00\x00" else "bad"
+        ch = channel.encode("latin-1")
+        if len(ch) > 255:
+            return "bad"
+        digest = hashlib.blake2b(data[:at] + b"\x00\x00", digest_size=32).digest()
+        m = SIG_DOMAIN + ch + b"\0" + digest
+        ok = self.lib.crypto_sign_verify_detached(data[at + 2:], m, len(m), self.pk) == 0
+        return "ok" if ok else "bad"
+
+
+SIG_NAMES = {"ok": "signed by contactd", "unsigned": "not signed", "bad": "signature not contactd's"}
+
+
+class Fresh:
+    """Freshness of contactd's messages as wire/sign.h's cdw_fresh: utime
+    within max_skew_us of this host's clock, and (take) seq above the last
+    taken from the same daemon instance. Returns None or why not."""
+
+    def __init__(self, max_skew_us):
+        self.max_skew_us = max_skew_us
+        self.instance, self.seq = None, None
+
+    def time(self, utime, now_us=None):
+        now_us = time.time_ns() // 1000 if now_us is None else now_us
+        if utime < now_us - self.max_skew_us:
+            return "too old"
+        if utime > now_us + self.max_skew_us:
+            return "from the future"
+        return None
+
+    def take(self, instance, seq, utime, now_us=None):
+        why = self.time(utime, now_us)
+        if why:
+            return why
+        if self.instance == instance and seq <= self.seq:
+            return "replayed (seq not above the last)"
+        self.instance, self.seq = instance, seq
+        return None

@@ -5,17 +5,21 @@
 
 WIRE_SRCS := wire/url.c wire/reasm.c wire/rx.c
 WIRE_OBJS := $(patsubst %.c,$(OBJ)/%.c.o,$(WIRE_SRCS))
-$(LIB)/libcontactd_lcm.a: $(WIRE_OBJS)
-ALL_OBJS += $(WIRE_OBJS)
+# Output signatures (wire/sign.h): a program that signs or verifies links
+# libsodium too; the others never pull this member from the archive.
+WIRE_SIGN_OBJS := $(OBJ)/wire/sign.c.o
+$(WIRE_SIGN_OBJS): CFLAGS += $(call pkgcflags,libsodium)
+$(LIB)/libcontactd_lcm.a: $(WIRE_OBJS) $(WIRE_SIGN_OBJS)
+ALL_OBJS += $(WIRE_OBJS) $(WIRE_SIGN_OBJS)
 
 # Unit tests (Check): reassembly against liblcm as the sender, the socket
 # filter, the URL; the Python module against the C one on the same datagrams.
 WIRE_TEST_OBJS := $(OBJ)/tests/unit/wire/test_wire.c.o
-$(WIRE_TEST_OBJS): CFLAGS += $(call pkgcflags,lcm check)
+$(WIRE_TEST_OBJS): CFLAGS += $(call pkgcflags,lcm check libsodium)
 $(WIRE_TEST_OBJS): | $(LCM_STAMP)
 $(BIN)/test_wire: $(WIRE_TEST_OBJS) $(LIB)/libcontactd_lcm.a $(BIN)/wire-feed $(BIN)/fuzz_wire | $(TOOLS_PYTHON)
 	@mkdir -p $(@D)
-	$(CC) $(LDFLAGS) -o $@ $(WIRE_TEST_OBJS) $(LIB)/libcontactd_lcm.a $(call pkglibs,lcm check) $(LDLIBS)
+	$(CC) $(LDFLAGS) -o $@ $(WIRE_TEST_OBJS) $(LIB)/libcontactd_lcm.a $(call pkglibs,lcm check libsodium) $(LDLIBS)
 UNIT_RUNNERS += $(BIN)/test_wire
 
 # The reassembler as a filter, for the C/Python comparison: datagrams in,

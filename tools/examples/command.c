@@ -23,6 +23,7 @@
 #include "daemon/cmdauth.h"
 #include "lcmtypes/contactd_checked.h"
 #include "tools/monitor/lcmconf.h"
+#include "wire/sign.h"
 
 typedef struct {
 	int64_t seq;
@@ -31,14 +32,20 @@ typedef struct {
 	char reason[512];
 	int nvalues;
 	double values[16];
+	const cdw_verifier *ver;    /* NULL: acks are not checked */
+	int forged;                 /* acks for this command contactd did not sign */
 } waiter;
 
 static void on_ack(const cdw_msg *rb, const contactd_ack_t *a, void *u)
 {
-	(void)rb;
 	waiter *w = u;
 	if (a->seq != w->seq || strcmp(a->client, w->client))
 		return;
+	/* Only contactd's answer counts: a forged one is reported and ignored. */
+	if (w->ver && (a->nsig != CDW_SIG_BYTES || cdw_verify(w->ver, rb->channel, rb->data, rb->len) != CDW_SIG_OK)) {
+		w->forged++;
+		return;
+	}
 	w->done = 1;
 	w->success = a->success;
 	snprintf(w->reason, sizeof w->reason, "%s", a->reason);
@@ -56,15 +63,16 @@ static int64_t now_us(void)
 
 int main(int argc, char **argv)
 {
-	enum { O_KEY = 256, O_CONFIG, O_URL, O_CLIENT, O_SEQ, O_TIMEOUT, O_NET };
+	enum { O_KEY = 256, O_CONFIG, O_URL, O_CLIENT, O_SEQ, O_TIMEOUT, O_NET, O_PUBKEY };
 	static const struct option opts[] = {
 		{ "key", required_argument, 0, O_KEY },       { "config", required_argument, 0, O_CONFIG },
 		{ "url", required_argument, 0, O_URL },       { "client", required_argument, 0, O_CLIENT },
 		{ "seq", required_argument, 0, O_SEQ },       { "timeout", required_argument, 0, O_TIMEOUT },
-		{ "network", no_argument, 0, O_NET },         { "help", no_argument, 0, 'h' },
+		{ "network", no_argument, 0, O_NET },         { "pubkey", required_argument, 0, O_PUBKEY },
+		{ "help", no_argument, 0, 'h' },
 		{ 0, 0, 0, 0 },
 	};
-	const char *keyfile = NULL, *config = NULL, *url = NULL;
+	const char *keyfile = NULL, *config = NULL, *url = NULL, *pubkey = NULL;
 	char client[64];
 	snprintf(client, sizeof client, "cli-%d", (int)getuid());
 	int64_t seq = -1;
@@ -74,6 +82,7 @@ int main(int argc, char **argv)
 		switch (o) {
 		case O_KEY: keyfile = optarg; break;
 		case O_NET: network = 1; break;
+		case O_PUBKEY: pubkey = optarg; break;
 		case O_CONFIG: config = optarg; break;
 		case O_URL: url = optarg; break;
 		case O_CLIENT: snprintf(client, sizeof client, "%s", optarg); break;
@@ -81,7 +90,8 @@ int main(int argc, char **argv)
 		case O_TIMEOUT: timeout = strtod(optarg, NULL); break;
 		case 'h':
 			puts("usage: contactd-command --key FILE [--config FILE] [--url URL] [--network] [--client NAME]\n"
-			     "         [--seq N] [--timeout S] COMMAND [TARGET] [PARAM...]\n"
+			     "         [--seq N] [--timeout S] [--pubkey FILE] COMMAND [TARGET] [PARAM...]\n"
+			     "--pubkey: contactd's public key, to believe only its ack (default lcm.public_key)\n"
 			     "--network: take the ack from other hosts too (default: lcm.network; else loopback only)");
 			return 0;
 		default: return 3;
@@ -151,6 +161,18 @@ int main(int argc, char **argv)
 		return 3;
 	}
 	waiter w = { .seq = m.seq, .client = client };
+	cdw_verifier ver;
+	if (!pubkey && lc.public_key[0])
+		pubkey = lc.public_key;
+	if (pubkey) {
+		if (cdw_verifier_load(pubkey, &ver, err, sizeof err)) {
+			fprintf(stderr, "contactd-command: --pubkey: %s\n", err);
+			cdw_rx_close(rx);
+			lcm_destroy(l);
+			return 3;
+		}
+		w.ver = &ver;
+	}
 	contactd_ack_t_checked_sub *sub = contactd_ack_t_subscribe_checked(rx, lc.ack, on_ack, &w);
 	if (!sub) {
 		fprintf(stderr, "contactd-command: cannot subscribe to %s\n", lc.ack);
@@ -171,10 +193,14 @@ int main(int argc, char **argv)
 	contactd_ack_t_unsubscribe_checked(rx, sub);
 	cdw_rx_close(rx);
 	lcm_destroy(l);
+	if (w.forged)
+		fprintf(stderr, "contactd-command: %d acks for this command not signed by contactd were ignored\n", w.forged);
 	if (!w.done) {
 		fprintf(stderr, "contactd-command: no ack for %s %lld within %g s\n", client, (long long)m.seq, timeout);
 		return 2;
 	}
+	if (!w.ver)
+		fprintf(stderr, "contactd-command: the ack is not checked (no public key: --pubkey or lcm.public_key)\n");
 	puts(w.reason);
 	/* The values the command put in force (ack_t.values): one line, for scripts. */
 	if (w.nvalues) {

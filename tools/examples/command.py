@@ -3,7 +3,7 @@
 "Signing a command").
 
   command.py --key FILE [--config FILE] [--url URL] [--network] [--client NAME]
-             [--seq N] [--timeout S] COMMAND [TARGET] [PARAM...]
+             [--seq N] [--timeout S] [--pubkey FILE] COMMAND [TARGET] [PARAM...]
 
   e.g. command.py --key /etc/contactd/command.key tare ee_ft
        command.py --key k.hex set_thresholds ee_ft 20 12 5 3
@@ -60,8 +60,11 @@ def lcm_section(path):
         doc = yaml.safe_load(fh) or {}
     sec = doc.get("lcm") or {}
     ch = sec.get("channels") or {}
+    pk = sec.get("public_key")
+    if pk and not os.path.isabs(pk):
+        pk = os.path.join(os.path.dirname(os.path.abspath(path)), pk)
     return (sec.get("url", ""), ch.get("command", "CONTACTD_COMMAND"), ch.get("ack", "CONTACTD_ACK"),
-            sec.get("network") is True)
+            sec.get("network") is True, pk or None)
 
 
 def main():
@@ -70,6 +73,7 @@ def main():
     ap.add_argument("--config")
     ap.add_argument("--url")
     ap.add_argument("--network", action="store_true")
+    ap.add_argument("--pubkey", help="contactd's public key, to believe only its ack (default: lcm.public_key)")
     ap.add_argument("--client", default="cli-%d" % os.getuid())
     ap.add_argument("--seq", type=int)
     ap.add_argument("--timeout", type=float, default=2.0)
@@ -82,10 +86,10 @@ def main():
     except (OSError, ValueError) as e:
         print(f"command.py: {e}", file=sys.stderr)
         return 3
-    url, ch_cmd, ch_ack, network = "", "CONTACTD_COMMAND", "CONTACTD_ACK", False
+    url, ch_cmd, ch_ack, network, pubkey = "", "CONTACTD_COMMAND", "CONTACTD_ACK", False, None
     config = a.config or os.environ.get("CONTACTD_CONFIG") or os.path.join(REPO, "config", "rig.yaml")
     if os.path.exists(config):
-        url, ch_cmd, ch_ack, network = lcm_section(config)
+        url, ch_cmd, ch_ack, network, pubkey = lcm_section(config)
     url = a.url or url
     m = command_t()
     m.utime = time.time_ns() // 1000
@@ -100,14 +104,28 @@ def main():
     except (OSError, ValueError) as e:
         print(f"command.py: {e}", file=sys.stderr)
         return 3
-    got = []
+    pubkey = a.pubkey or pubkey
+    verifier = None
+    if pubkey:
+        try:
+            verifier = lcmwire.Verifier(pubkey)
+        except (OSError, ValueError) as e:
+            print(f"command.py: --pubkey: {e}", file=sys.stderr)
+            return 3
+    got, forged = [], []
 
     def on_ack(ch, data):
         try:
             k = ack_t.decode(data)
+            if k.encode() != bytes(data):
+                return
         except Exception:
             return
         if k.seq == m.seq and k.client == m.client:
+            # Only contactd's answer counts: a forged one is reported and ignored.
+            if verifier is not None and (k.nsig != lcmwire.SIG_BYTES or verifier.verify(ch, data) != "ok"):
+                forged.append(k)
+                return
             got.append(k)
 
     lc.subscribe(ch_ack, on_ack)
@@ -115,9 +133,13 @@ def main():
     end = time.monotonic() + a.timeout
     while not got and time.monotonic() < end:
         lc.handle_timeout(50)
+    if forged:
+        print(f"command.py: {len(forged)} acks for this command not signed by contactd were ignored", file=sys.stderr)
     if not got:
         print(f"command.py: no ack for {m.client} {m.seq} within {a.timeout:g} s", file=sys.stderr)
         return 2
+    if verifier is None:
+        print("command.py: the ack is not checked (no public key: --pubkey or lcm.public_key)", file=sys.stderr)
     print(got[0].reason)
     if got[0].nvalues:   # what the command put in force (ack_t.values)
         print("values " + " ".join("%.9g" % v for v in got[0].values))

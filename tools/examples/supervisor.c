@@ -16,6 +16,16 @@
  * A real supervisor would command the robot controller here instead of
  * printing. "ready" goes to stderr once it is subscribed.
  *
+ * It believes only contactd (docs/safety.md, "Outputs"): every contacts_t and
+ * ack_t must carry contactd's signature (wire/sign.h), checked with the public
+ * key (--pubkey FILE, else the configuration's lcm.public_key), be fresh
+ * (utime within --max-skew-ms, default 1000, of this host's clock) and, for
+ * contacts_t, come after the last one taken from the same daemon instance.
+ * Anything else on those channels is somebody speaking for contactd: STOP,
+ * held for --distrust-ms (default 1000) after the last such message, and it
+ * feeds no heartbeat. --unsigned takes messages as they come (log replays,
+ * development; never a cell).
+ *
  * The payload at grasp and release (docs/supervisor.md): with --key FILE the
  * cell program's gripper events come as lines on stdin, and each becomes a
  * signed command (daemon/cmdauth.h) before the robot moves on:
@@ -40,6 +50,7 @@
 #include <unistd.h>
 
 #include "daemon/cmdauth.h"
+#include "wire/sign.h"
 #include "lcmtypes/contactd_checked.h"
 #include "tools/examples/policy.h"
 #include "tools/monitor/lcmconf.h"
@@ -55,6 +66,12 @@ struct sup {
 	double last_rx;         /* CLOCK_MONOTONIC of the last one (0: none yet) */
 	int lost;               /* the heartbeat-lost STOP has been printed */
 	int64_t last_tick, last_seq, seq_gaps;
+	/* Only contactd's messages (wire/sign.h). */
+	int verify;
+	cdw_verifier ver;
+	cdw_fresh fresh;
+	double distrust_s, distrust_until;
+	long spoofs;
 	/* Payload commands (--key). */
 	lcm_t *lcm;
 	const char *ch_command;
@@ -95,6 +112,47 @@ static void print_decision(struct sup *s, int64_t tick, const sup_decision *d, c
 		printf("  (%s)\n", d->reason);
 	}
 	fflush(stdout);
+}
+
+static int64_t now_us(void);
+
+/* A message on contactd's channels that contactd did not send (or not now):
+ * STOP, held for distrust_s. */
+static void spoofed(struct sup *s, const char *what)
+{
+	s->spoofs++;
+	s->distrust_until = now_s() + s->distrust_s;
+	sup_decision d;
+	memset(&d, 0, sizeof d);
+	d.action = SUP_STOP;
+	d.contact = -1;
+	snprintf(d.reason, sizeof d.reason, "not from contactd: %s", what);
+	if (!s->every && s->have_last && s->last == SUP_STOP && s->spoofs > 1)
+		return;
+	s->have_last = 1;
+	s->last = SUP_STOP;
+	print_decision(s, s->last_tick, &d, NULL);
+}
+
+/* Whether a message is contactd's: its signature, its age. */
+static int authentic(struct sup *s, const cdw_msg *raw, int16_t nsig, int64_t utime, const char *type)
+{
+	if (!s->verify)
+		return 1;
+	char why[160];
+	cdw_sig_result r = cdw_verify(&s->ver, raw->channel, raw->data, raw->len);
+	if (r != CDW_SIG_OK || nsig != CDW_SIG_BYTES) {
+		snprintf(why, sizeof why, "%s %s", type, r == CDW_SIG_OK ? "signature not where it belongs" : cdw_sig_name(r));
+		spoofed(s, why);
+		return 0;
+	}
+	cdw_fresh_result f = cdw_fresh_time(&s->fresh, utime, now_us());
+	if (f != CDW_FRESH_OK) {
+		snprintf(why, sizeof why, "%s %s (utime %lld)", type, cdw_fresh_name(f), (long long)utime);
+		spoofed(s, why);
+		return 0;
+	}
+	return 1;
 }
 
 /* No heartbeat for too long (or none yet): STOP, printed once per loss. */
@@ -195,6 +253,9 @@ static void on_ack(const cdw_msg *rb, const contactd_ack_t *a, void *u)
 		i++;
 	if (i == 16)
 		return;
+	/* A forged ack must not decide for the daemon: the command stays pending. */
+	if (!authentic(s, rb, a->nsig, a->utime, "ack_t"))
+		return;
 	if (s->json) {
 		printf("{\"tick\":%lld,\"payload\":\"%s\",\"target\":", (long long)s->last_tick, s->pending[i].command);
 		cdt_json_string(stdout, s->pending[i].target);
@@ -254,8 +315,26 @@ static void on_contacts(const cdw_msg *rb, const contactd_contacts_t *m, void *u
 {
 	(void)rb;
 	struct sup *s = u;
+	if (!authentic(s, rb, m->nsig, m->utime, "contacts_t"))
+		return;
+	if (s->verify) {
+		cdw_fresh_result f = cdw_fresh_take(&s->fresh, m->instance, m->seq, m->utime, now_us());
+		if (f != CDW_FRESH_OK) {
+			char why[160];
+			snprintf(why, sizeof why, "contacts_t %s (seq %lld)", cdw_fresh_name(f), (long long)m->seq);
+			spoofed(s, why);
+			return;
+		}
+	}
 	sup_decision d;
 	sup_decide(&s->policy, m, &d);
+	if (now_s() < s->distrust_until && d.action < SUP_STOP) {
+		memset(&d, 0, sizeof d);
+		d.action = SUP_STOP;
+		d.contact = -1;
+		snprintf(d.reason, sizeof d.reason, "a message not from contactd within the last %.0f ms",
+			 s->distrust_s * 1e3);
+	}
 	s->seen++;
 	s->last_rx = now_s();
 	s->lost = 0;
@@ -272,11 +351,15 @@ static void on_contacts(const cdw_msg *rb, const contactd_contacts_t *m, void *u
 
 int main(int argc, char **argv)
 {
-	enum { O_CONFIG = 256, O_URL, O_NET, O_CHANNEL, O_RULE, O_JSON, O_EVERY, O_COUNT, O_HEARTBEAT, O_KEY, O_CLIENT };
+	enum { O_CONFIG = 256, O_URL, O_NET, O_PUBKEY, O_UNSIGNED, O_SKEW, O_DISTRUST, O_CHANNEL, O_RULE, O_JSON, O_EVERY, O_COUNT, O_HEARTBEAT, O_KEY, O_CLIENT };
 	static const struct option opts[] = {
 		{ "config", required_argument, 0, O_CONFIG },
 		{ "url", required_argument, 0, O_URL },
 		{ "network", no_argument, 0, O_NET },
+		{ "pubkey", required_argument, 0, O_PUBKEY },
+		{ "unsigned", no_argument, 0, O_UNSIGNED },
+		{ "max-skew-ms", required_argument, 0, O_SKEW },
+		{ "distrust-ms", required_argument, 0, O_DISTRUST },
 		{ "channel", required_argument, 0, O_CHANNEL },
 		{ "rule", required_argument, 0, O_RULE },
 		{ "json", no_argument, 0, O_JSON },
@@ -292,6 +375,10 @@ int main(int argc, char **argv)
 	memset(&s, 0, sizeof s);
 	sup_policy_default(&s.policy);
 	s.heartbeat_s = 0.050;
+	s.distrust_s = 1.0;
+	double skew_ms = 1000;
+	const char *pubkey = NULL;
+	int unsigned_ok = 0;
 	const char *config = NULL, *url = NULL, *channel = NULL, *keyfile = NULL;
 	snprintf(s.client, sizeof s.client, "cell-%d", (int)getpid());
 	char err[512];
@@ -301,6 +388,23 @@ int main(int argc, char **argv)
 		case O_CONFIG: config = optarg; break;
 		case O_URL: url = optarg; break;
 		case O_NET: network = 1; break;
+		case O_PUBKEY: pubkey = optarg; break;
+		case O_UNSIGNED: unsigned_ok = 1; break;
+		case O_SKEW:
+		case O_DISTRUST: {
+			char *end;
+			double ms = strtod(optarg, &end);
+			if (*end || !(ms > 0) || ms > 600000) {
+				fprintf(stderr, "contactd-supervisor-example: --%s: expected 0 < MS <= 600000, got '%s'\n",
+					o == O_SKEW ? "max-skew-ms" : "distrust-ms", optarg);
+				return 1;
+			}
+			if (o == O_SKEW)
+				skew_ms = ms;
+			else
+				s.distrust_s = ms * 1e-3;
+			break;
+		}
 		case O_CHANNEL: channel = optarg; break;
 		case O_RULE:
 			if (sup_policy_set(&s.policy, optarg, err, sizeof err)) {
@@ -331,6 +435,7 @@ int main(int argc, char **argv)
 		}
 		case 'h':
 			puts("usage: contactd-supervisor-example [--config FILE] [--url URL] [--network] [--channel C]\n"
+			     "         [--pubkey FILE | --unsigned] [--max-skew-ms MS] [--distrust-ms MS]\n"
 			     "         [--rule SEG=COMPLY_BELOW,STOP_AT]... [--json] [--every] [--count N] [--heartbeat-ms MS]\n"
 			     "         [--key FILE [--client NAME]]   (gripper events on stdin: grasp PRESET |\n"
 			     "         grasp MASS CX CY CZ | release | weigh [more] -> signed payload commands)\n"
@@ -338,7 +443,9 @@ int main(int argc, char **argv)
 			     "retract along f, else stop; unknown segment, a suppressed segment, a state other\n"
 			     "than RUNNING, or no contacts_t for MS ms (default 50): stop.\n"
 			     "Defaults: base_ft=0,60 ui_ft=150,150 ee_ft=20,80.\n"
-			     "--network: take datagrams from other hosts too (default: lcm.network; else loopback only).");
+			     "--network: take datagrams from other hosts too (default: lcm.network; else loopback only).\n"
+			     "Only messages signed by contactd (--pubkey, default lcm.public_key) and fresh are believed;\n"
+			     "anything else on its channels is a STOP held --distrust-ms (1000). --unsigned: no checks.");
 			return 0;
 		default:
 			return 1;
@@ -359,6 +466,21 @@ int main(int argc, char **argv)
 		snprintf(lc.url, sizeof lc.url, "%s", url);
 	if (channel)
 		snprintf(lc.contacts, sizeof lc.contacts, "%s", channel);
+	if (!pubkey && lc.public_key[0])
+		pubkey = lc.public_key;
+	cdw_fresh_init(&s.fresh, (int64_t)(skew_ms * 1000));
+	if (unsigned_ok) {
+		fprintf(stderr, "contactd-supervisor-example: --unsigned: messages are believed unchecked; never on a cell\n");
+	} else if (!pubkey) {
+		fprintf(stderr, "contactd-supervisor-example: no public key to check contactd's signatures: give --pubkey FILE "
+				"or lcm.public_key (contactd-keygen makes a pair; docs/safety.md)\n");
+		return 1;
+	} else if (cdw_verifier_load(pubkey, &s.ver, err, sizeof err)) {
+		fprintf(stderr, "contactd-supervisor-example: --pubkey: %s\n", err);
+		return 1;
+	} else {
+		s.verify = 1;
+	}
 	if (keyfile) {
 		if (cdd_key_load(keyfile, &s.key, err, sizeof err)) {
 			fprintf(stderr, "contactd-supervisor-example: --key: %s\n", err);

@@ -19,6 +19,16 @@ same one, see docs/supervisor.md):
   supervisor.py [--config FILE] [--url URL] [--network] [--channel C]
                 [--rule SEG=C,S]... [--json] [--every] [--count N]
                 [--heartbeat-ms MS] [--key FILE [--client NAME]]
+                [--pubkey FILE | --unsigned] [--max-skew-ms MS] [--distrust-ms MS]
+
+It believes only contactd (docs/safety.md, "Outputs"): every contacts_t and
+ack_t must carry contactd's signature, checked with its public key
+(--pubkey, else the configuration's lcm.public_key), be fresh (utime within
+--max-skew-ms, 1000, of this host's clock) and, for contacts_t, come after
+the last one taken from the same daemon instance. Anything else on those
+channels is somebody speaking for contactd: STOP, held for --distrust-ms
+(1000) after the last such message; it feeds no heartbeat. --unsigned takes
+messages unchecked (log replays, development; never a cell).
 
 Datagrams come through contactd's own receiver (wire/lcmwire.py: every
 length checked, loopback only unless lcm.network or --network), not
@@ -127,7 +137,14 @@ def lcm_section(path):
     chans = sec.get("channels") or {}
     return (sec.get("url", ""), chans.get("contacts") or sec.get("contacts_channel") or "CONTACTD_CONTACTS",
             chans.get("command", "CONTACTD_COMMAND"), chans.get("ack", "CONTACTD_ACK"),
-            sec.get("network") is True)
+            sec.get("network") is True, key_path(path, sec.get("public_key")))
+
+
+def key_path(config, name):
+    """A file the configuration names: absolute, or beside the configuration."""
+    if not name:
+        return None
+    return name if os.path.isabs(name) else os.path.join(os.path.dirname(os.path.abspath(config)), name)
 
 
 def cell_command(line):
@@ -164,23 +181,44 @@ def main():
     ap.add_argument("--heartbeat-ms", type=float, default=50.0)
     ap.add_argument("--key", help="command key: take gripper events on stdin (docs/supervisor.md)")
     ap.add_argument("--client", default="cell-%d" % os.getpid())
+    ap.add_argument("--pubkey", help="contactd's public key (default: lcm.public_key)")
+    ap.add_argument("--unsigned", action="store_true", help="believe unsigned messages (never on a cell)")
+    ap.add_argument("--max-skew-ms", type=float, default=1000.0)
+    ap.add_argument("--distrust-ms", type=float, default=1000.0)
     a = ap.parse_args()
     if not (0 < a.heartbeat_ms <= 600000):
         sys.exit(f"supervisor.py: --heartbeat-ms: expected 0 < MS <= 600000, got {a.heartbeat_ms}")
 
-    url, channel, ch_cmd, ch_ack, network = "", "CONTACTD_CONTACTS", "CONTACTD_COMMAND", "CONTACTD_ACK", False
+    url, channel, ch_cmd, ch_ack, network, pubkey = "", "CONTACTD_CONTACTS", "CONTACTD_COMMAND", "CONTACTD_ACK", \
+        False, None
     named = a.config or os.environ.get("CONTACTD_CONFIG")
     config = named or os.path.join(REPO, "config", "rig.yaml")
     if named and not os.path.exists(named):
         sys.exit(f"supervisor.py: {named}: no such configuration file")
     if os.path.exists(config):
-        url, channel, ch_cmd, ch_ack, network = lcm_section(config)
+        url, channel, ch_cmd, ch_ack, network, pubkey = lcm_section(config)
     key = None
     if a.key:
         try:
             key = read_key(a.key)
         except (OSError, ValueError) as e:
             sys.exit(f"supervisor.py: --key: {e}")
+    for name, v in (("--max-skew-ms", a.max_skew_ms), ("--distrust-ms", a.distrust_ms)):
+        if not (0 < v <= 600000):
+            sys.exit(f"supervisor.py: {name}: expected 0 < MS <= 600000, got {v}")
+    pubkey = a.pubkey or pubkey
+    verifier = None
+    if a.unsigned:
+        print("supervisor.py: --unsigned: messages are believed unchecked; never on a cell", file=sys.stderr)
+    elif not pubkey:
+        sys.exit("supervisor.py: no public key to check contactd's signatures: give --pubkey FILE or "
+                 "lcm.public_key (contactd-keygen makes a pair; docs/safety.md)")
+    else:
+        try:
+            verifier = lcmwire.Verifier(pubkey)
+        except (OSError, ValueError) as e:
+            sys.exit(f"supervisor.py: --pubkey: {e}")
+    fresh = lcmwire.Fresh(int(a.max_skew_ms * 1000))
     url = a.url or url
     channel = a.channel or channel
     rules = dict(DEFAULT_RULES)
@@ -196,7 +234,8 @@ def main():
         tx = lcmwire.Sender(url) if a.key else None
     except (OSError, ValueError) as e:
         sys.exit(f"supervisor.py: {e}")
-    state = {"seen": 0, "last": None, "rx": None, "lost": False, "tick": -1, "bad": 0}
+    state = {"seen": 0, "last": None, "rx": None, "lost": False, "tick": -1, "bad": 0, "spoofs": 0,
+             "distrust_until": 0.0}
     t0 = time.monotonic()
 
     def emit(tick, act, k, mag, d, why):
@@ -212,14 +251,47 @@ def main():
                 line += " retract along [%.2f %.2f %.2f]" % tuple(d)
             print(f"{line}  ({why})", flush=True)
 
+    def spoofed(what):
+        """A message on contactd's channels that contactd did not send (or
+        not now): STOP, held for --distrust-ms."""
+        state["spoofs"] += 1
+        state["distrust_until"] = time.monotonic() + a.distrust_ms / 1000.0
+        if not a.every and state["last"] == STOP and state["spoofs"] > 1:
+            return
+        state["last"] = STOP
+        emit(state["tick"], STOP, None, 0.0, [0.0, 0.0, 0.0], f"not from contactd: {what}")
+
+    def authentic(ch, data, msg, kind):
+        if verifier is None:
+            return True
+        r = verifier.verify(ch, data)
+        if r != "ok" or msg.nsig != lcmwire.SIG_BYTES:
+            spoofed(f"{kind} {lcmwire.SIG_NAMES[r] if r != 'ok' else 'signature not where it belongs'}")
+            return False
+        why = fresh.time(msg.utime)
+        if why:
+            spoofed(f"{kind} {why} (utime {msg.utime})")
+            return False
+        return True
+
     def on_contacts(ch, data):
         msg, bad = decode_checked(data)
         if msg is None:   # another type, or a crafted one: say so, keep going
             state["bad"] += 1
             print(f"supervisor.py: {ch}: not a contacts_t message ({bad})", file=sys.stderr, flush=True)
             return
+        if not authentic(ch, data, msg, "contacts_t"):
+            return
+        if verifier is not None:
+            why = fresh.take(msg.instance, msg.seq, msg.utime)
+            if why:
+                spoofed(f"contacts_t {why} (seq {msg.seq})")
+                return
         state["rx"], state["lost"], state["tick"] = time.monotonic(), False, msg.tick
         act, idx, mag, d, why = decide(rules, msg)
+        if time.monotonic() < state["distrust_until"] and act < STOP:
+            act, idx, mag, d, why = STOP, -1, 0.0, [0.0, 0.0, 0.0], \
+                f"a message not from contactd within the last {a.distrust_ms:.0f} ms"
         state["seen"] += 1
         if not a.every and act == state["last"]:
             return
@@ -252,9 +324,14 @@ def main():
     def on_ack(ch, data):
         try:
             k = ack_t.decode(data)
+            if k.encode() != bytes(data):
+                return
         except Exception:
             return
         if k.client != a.client or k.seq not in pending:
+            return
+        # A forged ack must not decide for the daemon: the command stays pending.
+        if not authentic(ch, data, k, "ack_t"):
             return
         cmd, target = pending.pop(k.seq)
         if a.json:

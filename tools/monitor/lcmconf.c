@@ -34,6 +34,10 @@ static char *slot(cdt_lcmconf *c, const char *parent, const char *key, size_t *c
 		*cap = sizeof c->network;
 		return c->network;
 	}
+	if (!parent && strcmp(key, "public_key") == 0) {
+		*cap = sizeof c->public_key;
+		return c->public_key;
+	}
 	for (int i = 0; i < 5; i++) {
 		char flat[64];
 		snprintf(flat, sizeof flat, "%s_channel", names[i]);
@@ -189,6 +193,14 @@ out:
 	}
 	yaml_parser_delete(&p);
 	fclose(f);
+	/* A relative public key is the configuration file's neighbour, as for the daemon. */
+	if (!rc && c->public_key[0] && c->public_key[0] != '/') {
+		const char *slash = strrchr(path, '/');
+		char full[sizeof c->public_key];
+		if (slash && snprintf(full, sizeof full, "%.*s/%s", (int)(slash - path), path, c->public_key) <
+				     (int)sizeof full)
+			snprintf(c->public_key, sizeof c->public_key, "%s", full);
+	}
 	return rc;
 }
 

@@ -26,6 +26,7 @@ typedef struct {
 	char command[CDT_NAME_MAX];
 	char ack[CDT_NAME_MAX];
 	char network[8];                  /* lcm.network as written ("" = false) */
+	char public_key[4096];            /* lcm.public_key, relative paths made the file's ("" = none) */
 } cdt_lcmconf;
 
 /* lcm.network: true, yes or on (any case). The tools then take datagrams
@@ -37,7 +38,7 @@ void cdt_lcmconf_defaults(cdt_lcmconf *c);
 
 /* Reads the `lcm:` section of the YAML file at path into *c, over whatever *c
  * already holds (call cdt_lcmconf_defaults first). Keys it reads inside `lcm:`:
- * `url`, `network`, and for each channel NAME in status, residual, contacts, command, ack
+ * `url`, `network`, `public_key`, and for each channel NAME in status, residual, contacts, command, ack
  * either `channels: {NAME: ...}` or `NAME_channel: ...`. Other keys and other
  * top-level sections are left to their owners. A file without `lcm:` leaves
  * *c unchanged. Returns 0; -ENOENT when the file cannot be opened; -EINVAL when

@@ -2,7 +2,7 @@
 """wire/lcmwire.py against wire/reasm.c and against liblcm (run by
 build/bin/test_wire inside a private network namespace).
 
-  check_wire.py WIRE_FEED
+  check_wire.py WIRE_FEED SIGNED SEED
 
 1. The same datagram sequences through the C reassembler (WIRE_FEED, a
    filter) and the Python one: every message handed on and every counter
@@ -16,6 +16,11 @@ build/bin/test_wire inside a private network namespace).
    receives, short and fragmented messages; lcmwire.Sender publishes and
    liblcm receives the same bytes; a receiver keeps running through both
    crafted datagrams.
+3. Signatures: the messages wire/sign.c signed (SIGNED: "channel hex" per
+   line, with the seed file SEED) verify with lcmwire.Verifier; every one
+   with a bit flipped, or on another channel, does not; and Python, signing
+   its own construction of the signed bytes with the same seed, gets the
+   same signatures (Ed25519 is deterministic).
 """
 import os
 import random
@@ -225,9 +230,42 @@ def sockets():
         check("receive only UDP multicast" in str(e), "a memq:// URL is refused (%s)" % e)
 
 
+def signatures(path, seed_path):
+    import ctypes
+    lib = lcmwire._libsodium()
+    seed = lcmwire.read_key_file(seed_path, "the seed", 32, secret=True)
+    pk, sk = ctypes.create_string_buffer(32), ctypes.create_string_buffer(64)
+    lib.crypto_sign_seed_keypair(pk, sk, seed)
+    pub = os.path.join(os.path.dirname(path), "seed.pub")
+    with open(pub, "w") as f:
+        f.write(pk.raw.hex() + "\n")
+    v = lcmwire.Verifier(pub)
+    rng = random.Random(5)
+    lines = [ln.split() for ln in open(path)]
+    ok = flips = other = same = 0
+    for ch, hexs in lines:
+        d = bytes.fromhex(hexs)
+        ok += v.verify(ch, d) == "ok"
+        other += v.verify(ch + "X", d) == "bad"
+        bad = bytearray(d)
+        bad[rng.randrange(len(bad))] ^= 1 << rng.randrange(8)
+        flips += v.verify(ch, bytes(bad)) != "ok"
+        at = len(d) - 66
+        m = lcmwire.SIG_DOMAIN + ch.encode() + b"\0" + \
+            __import__("hashlib").blake2b(d[:at] + b"\0\0", digest_size=32).digest()
+        sig = ctypes.create_string_buffer(64)
+        lib.crypto_sign_detached(sig, None, m, ctypes.c_ulonglong(len(m)), sk)
+        same += sig.raw == d[at + 2:]
+    n = len(lines)
+    check(ok == n, f"C-signed messages verify in Python ({ok} of {n})")
+    check(flips == n and other == n, f"with a bit flipped ({flips} of {n}) or on another channel ({other} of {n}): refused")
+    check(same == n, f"Python's construction of the signed bytes gives C's signatures ({same} of {n})")
+
+
 def main():
     compare(sys.argv[1])
     sockets()
+    signatures(sys.argv[2], sys.argv[3])
     if FAILS:
         print("%d check(s) failed" % len(FAILS))
         sys.exit(1)

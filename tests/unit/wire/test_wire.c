@@ -14,6 +14,9 @@
 #include <unistd.h>
 
 #include "wire/wire.h"
+#include "wire/sign.h"
+#include <sodium.h>
+#include <sys/stat.h>
 
 static void be32(uint8_t *p, uint32_t v)
 {
@@ -215,6 +218,128 @@ START_TEST(t_unsubscribed)
 }
 END_TEST
 
+
+/* ---- signatures on the outputs (wire/sign.h) ---- */
+
+static const char *write_key(const char *dir, const char *name, const char *hex, mode_t mode)
+{
+	static char path[4][PATH_MAX];
+	static int k;
+	char *p = path[k++ % 4];
+	snprintf(p, PATH_MAX, "%s/%s", dir, name);
+	FILE *f = fopen(p, "w");
+	fputs(hex, f);
+	fclose(f);
+	chmod(p, mode);
+	return p;
+}
+
+/* A message as the daemon encodes it: some bytes, then nsig = 0. */
+static size_t unsigned_msg(uint8_t *b, size_t n)
+{
+	for (size_t i = 0; i < n; i++)
+		b[i] = (uint8_t)(i * 31 + 7);
+	b[n] = 0, b[n + 1] = 0;
+	return n + 2;
+}
+
+START_TEST(t_sign)
+{
+	char dir[] = "/tmp/cdw-sign-XXXXXX";
+	ck_assert_ptr_nonnull(mkdtemp(dir));
+	const char *seed = "000102030405060708090a0b0c0d0e0f101112131415161718191a1b1c1d1e1f\n";
+	char err[512];
+	cdw_signer s;
+	cdw_verifier v, other;
+	ck_assert_msg(cdw_signer_load(write_key(dir, "k", seed, 0600), &s, err, sizeof err) == 0, "%s", err);
+	cdw_signer_public(&s, &v);
+	/* The public key libsodium derives from this seed (RFC 8032 key derivation). */
+	char hex[65];
+	sodium_bin2hex(hex, sizeof hex, v.pk, 32);
+	unsigned char pk2[32], sk2[64], sd[32];
+	for (int i = 0; i < 32; i++)
+		sd[i] = (unsigned char)i;
+	crypto_sign_seed_keypair(pk2, sk2, sd);
+	ck_assert_mem_eq(v.pk, pk2, 32);
+	uint8_t b[600], c[600];
+	size_t n = unsigned_msg(b, 400);
+	ck_assert_int_eq(cdw_verify(&v, "CONTACTD_STATUS", b, n), CDW_SIG_UNSIGNED);
+	int len = cdw_sign(&s, "CONTACTD_STATUS", b, n, sizeof b);
+	ck_assert_int_eq(len, (int)n + 64);
+	ck_assert_uint_eq(b[n - 2], 0);
+	ck_assert_uint_eq(b[n - 1], 64);
+	ck_assert_int_eq(cdw_verify(&v, "CONTACTD_STATUS", b, (size_t)len), CDW_SIG_OK);
+	/* Bound to its channel; every single bit flipped is refused. */
+	ck_assert_int_eq(cdw_verify(&v, "CONTACTD_CONTACTS", b, (size_t)len), CDW_SIG_BAD);
+	int refused = 0;
+	for (int bit = 0; bit < len * 8; bit++) {
+		memcpy(c, b, (size_t)len);
+		c[bit / 8] ^= (uint8_t)(1u << (bit % 8));
+		refused += cdw_verify(&v, "CONTACTD_STATUS", c, (size_t)len) != CDW_SIG_OK;
+	}
+	ck_assert_int_eq(refused, len * 8);
+	/* Another key's signature; a message cut short; a signature on what is not nsig = 0. */
+	const char *seed2 = "1f1e1d1c1b1a191817161514131211100f0e0d0c0b0a09080706050403020100";
+	cdw_signer s2;
+	ck_assert_int_eq(cdw_signer_load(write_key(dir, "k2", seed2, 0400), &s2, err, sizeof err), 0);
+	cdw_signer_public(&s2, &other);
+	ck_assert_int_eq(cdw_verify(&other, "CONTACTD_STATUS", b, (size_t)len), CDW_SIG_BAD);
+	ck_assert_int_eq(cdw_verify(&v, "CONTACTD_STATUS", b, (size_t)len - 1), CDW_SIG_BAD);
+	ck_assert_int_eq(cdw_verify(&v, "CONTACTD_STATUS", b, 10), CDW_SIG_UNSIGNED);
+	ck_assert_int_eq(cdw_sign(&s, "CONTACTD_STATUS", b, (size_t)len, sizeof b), -1);
+	n = unsigned_msg(b, 100);
+	ck_assert_int_eq(cdw_sign(&s, "CONTACTD_STATUS", b, n, n + 63), -1);
+	/* Key files: the public key as contactd-keygen writes it; refused ones say why. */
+	ck_assert_int_eq(cdw_verifier_load(write_key(dir, "k.pub", hex, 0644), &other, err, sizeof err), 0);
+	ck_assert_mem_eq(other.pk, v.pk, 32);
+	ck_assert_int_eq(cdw_signer_load(write_key(dir, "open", seed, 0644), &s2, err, sizeof err), -EPERM);
+	ck_assert_msg(strstr(err, "readable by its owner only"), "%s", err);
+	ck_assert_int_eq(cdw_signer_load(write_key(dir, "short", "0011", 0600), &s2, err, sizeof err), -EINVAL);
+	ck_assert_msg(strstr(err, "expected 64 hexadecimal digits"), "%s", err);
+	ck_assert_int_eq(cdw_signer_load(write_key(dir, "bad", "zz", 0600), &s2, err, sizeof err), -EINVAL);
+	ck_assert_int_eq(cdw_verifier_load("/nonexistent/k.pub", &other, err, sizeof err), -ENOENT);
+	/* Not a regular file: refused at once, never a blocking read (a FIFO, a device). */
+	char fifo[PATH_MAX];
+	snprintf(fifo, sizeof fifo, "%s/fifo", dir);
+	ck_assert_int_eq(mkfifo(fifo, 0600), 0);
+	ck_assert_int_eq(cdw_signer_load(fifo, &s2, err, sizeof err), -EINVAL);
+	ck_assert_msg(strstr(err, "expected a regular file"), "%s", err);
+	ck_assert_int_eq(cdw_verifier_load("/dev/zero", &other, err, sizeof err), -EINVAL);
+	/* Too big for a key. */
+	char big[PATH_MAX];
+	snprintf(big, sizeof big, "%s/big", dir);
+	FILE *f = fopen(big, "w");
+	for (int i = 0; i < 5000; i++)
+		fputc('0', f);
+	fclose(f);
+	ck_assert_int_eq(cdw_verifier_load(big, &other, err, sizeof err), -EINVAL);
+	ck_assert_msg(strstr(err, "at most 4096 bytes"), "%s", err);
+	char cmd[PATH_MAX + 16];
+	snprintf(cmd, sizeof cmd, "rm -rf %s", dir);
+	ck_assert_int_eq(system(cmd), 0);
+}
+END_TEST
+
+START_TEST(t_fresh)
+{
+	cdw_fresh f;
+	cdw_fresh_init(&f, 1000000);
+	int64_t now = 1700000000000000;
+	ck_assert_int_eq(cdw_fresh_take(&f, 7, 10, now - 999999, now), CDW_FRESH_OK);
+	ck_assert_int_eq(cdw_fresh_take(&f, 7, 10, now, now), CDW_FRESH_REPLAY);
+	ck_assert_int_eq(cdw_fresh_take(&f, 7, 9, now, now), CDW_FRESH_REPLAY);
+	ck_assert_int_eq(cdw_fresh_take(&f, 7, 11, now, now), CDW_FRESH_OK);
+	ck_assert_int_eq(cdw_fresh_take(&f, 7, 12, now - 1000001, now), CDW_FRESH_STALE);
+	ck_assert_int_eq(cdw_fresh_take(&f, 7, 12, now + 1000001, now), CDW_FRESH_FUTURE);
+	/* A restart: another instance, seq from 1 again. */
+	ck_assert_int_eq(cdw_fresh_take(&f, 8, 1, now, now), CDW_FRESH_OK);
+	ck_assert_int_eq(cdw_fresh_take(&f, 8, 1, now, now), CDW_FRESH_REPLAY);
+	/* An old instance's messages, fresh in time, are not refused by order alone:
+	 * only by their age (a stale capture is stale). */
+	ck_assert_int_eq(cdw_fresh_time(&f, now - 2000000, now), CDW_FRESH_STALE);
+}
+END_TEST
+
 /* ---- liblcm as the sender, in a network namespace of this test's own ---- */
 
 static void private_net(void)
@@ -319,12 +444,45 @@ static const char *bindir(void)
 }
 
 /* The Python module and the C one on the same random and crafted sequences. */
+/* Messages signed here, for the Python side to verify (and to sign again
+ * itself: Ed25519 is deterministic, so the same signed bytes give the same
+ * signature). */
+static void signed_vectors(const char *dir)
+{
+	const char *seed = "a0a1a2a3a4a5a6a7a8a9aaabacadaeafb0b1b2b3b4b5b6b7b8b9babbbcbdbebf\n";
+	char err[256];
+	cdw_signer s;
+	ck_assert_msg(cdw_signer_load(write_key(dir, "seed", seed, 0600), &s, err, sizeof err) == 0, "%s", err);
+	char path[PATH_MAX];
+	snprintf(path, sizeof path, "%s/signed.txt", dir);
+	FILE *f = fopen(path, "w");
+	static const char *const ch[] = { "CONTACTD_CONTACTS", "CONTACTD_STATUS", "CONTACTD_EVENTS", "CONTACTD_ACK", "X" };
+	uint8_t b[3000];
+	for (int k = 0; k < 25; k++) {
+		size_t n = unsigned_msg(b, (size_t)(k * 97 % 2900));
+		int len = cdw_sign(&s, ch[k % 5], b, n, sizeof b);
+		ck_assert_int_gt(len, 0);
+		fprintf(f, "%s ", ch[k % 5]);
+		for (int i = 0; i < len; i++)
+			fprintf(f, "%02x", b[i]);
+		fputc('\n', f);
+	}
+	fclose(f);
+}
+
 START_TEST(t_python_agrees)
 {
 	private_net();
-	char cmd[PATH_MAX * 2];
-	snprintf(cmd, sizeof cmd, "%s/../tools/python3 tests/unit/wire/check_wire.py %s/wire-feed", bindir(), bindir());
-	ck_assert_int_eq(system(cmd), 0);
+	char dir[] = "/tmp/cdw-py-XXXXXX";
+	ck_assert_ptr_nonnull(mkdtemp(dir));
+	signed_vectors(dir);
+	char cmd[PATH_MAX * 3];
+	snprintf(cmd, sizeof cmd, "%s/../tools/python3 tests/unit/wire/check_wire.py %s/wire-feed %s/signed.txt %s/seed",
+		 bindir(), bindir(), dir, dir);
+	int rc = system(cmd);
+	snprintf(cmd, sizeof cmd, "rm -rf %s", dir);
+	system(cmd);
+	ck_assert_int_eq(rc, 0);
 }
 END_TEST
 
@@ -348,6 +506,10 @@ int main(void)
 	tcase_add_test(tc, t_fragments);
 	tcase_add_test(tc, t_unsubscribed);
 	suite_add_tcase(s, tc);
+	TCase *ts = tcase_create("signatures");
+	tcase_add_test(ts, t_sign);
+	tcase_add_test(ts, t_fresh);
+	suite_add_tcase(s, ts);
 	TCase *tn = tcase_create("sockets");
 	tcase_add_test(tn, t_from_liblcm);
 	tcase_set_timeout(tn, 60);
