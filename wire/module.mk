@@ -37,3 +37,10 @@ $(BIN)/fuzz_wire: tests/fuzz/fuzz_wire.c wire/reasm.c wire/wire.h
 	$(or $(FUZZ_CC),clang) $(WIRE_FUZZ_FLAGS) -o $@ tests/fuzz/fuzz_wire.c wire/reasm.c
 FUZZERS += $(BIN)/fuzz_wire
 BINS    += $(BIN)/fuzz_wire $(BIN)/wire-feed
+
+# make bench: the cost of signed outputs per message (wire/bench_sign.c).
+$(OBJ)/wire/bench_sign.c.o: CFLAGS += $(call pkgcflags,libsodium)
+$(BIN)/bench_sign: $(OBJ)/wire/bench_sign.c.o $(LIB)/libcontactd_lcm.a
+	@mkdir -p $(@D)
+	$(CC) $(LDFLAGS) -o $@ $< $(LIB)/libcontactd_lcm.a $(call pkglibs,libsodium) $(LDLIBS)
+BENCHES += $(BIN)/bench_sign

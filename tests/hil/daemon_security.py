@@ -23,6 +23,13 @@
   daemon_security.py wire-open   the same from another host with the group opened
                                  (--network, lcm.network: true): it arrives, is
                                  refused, and nothing dies of it
+  daemon_security.py spoof       supervisors believe only contactd: with the daemon in
+                                 FAULT, spoofed "RUNNING, no contact" contacts_t from
+                                 this host and another never make either supervisor
+                                 decide NONE; after the daemon is killed, neither do
+                                 200 Hz spoofs nor replays of its own messages; a
+                                 forged success ack never beats the daemon's real
+                                 refusal of a set_payload (10 runs per supervisor)
   daemon_security.py exposure    a group routed elsewhere than loopback refuses the
                                  start (with the fix in the message) unless lcm.network
   daemon_security.py signals     SIGHUP with a broken configuration keeps it running;
@@ -588,6 +595,158 @@ def mode_wire_open(d):
     sub.close()
 
 
+def with_signing(d, cfg, name="signed.yaml"):
+    """cfg with an output key pair of its own (contactd-keygen) in lcm:."""
+    key = os.path.join(d, "out.key")
+    if not os.path.exists(key):
+        subprocess.run([BIN + "/contactd-keygen", key], check=True, capture_output=True)
+    out = os.path.join(d, name)
+    with open(out, "w") as f:
+        f.write(open(cfg).read().replace("  network: false\n", "  network: false\n  sign_key: %s\n  public_key: %s.pub\n"
+                                         % (key, key)))
+    return out, key + ".pub"
+
+
+def spoof_contacts(tick, seq, instance=0):
+    """What an impostor sends: "RUNNING, no contact", now."""
+    m = contacts_t()
+    m.utime, m.tick, m.seq, m.instance, m.state = time.time_ns() // 1000, tick, seq, instance, status_t.STATE_RUNNING
+    m.suppressed, m.contacts, m.sig = [], [], b""
+    return m.encode()
+
+
+def decisions(path):
+    out = []
+    for line in open(path).read().splitlines():
+        try:
+            out.append(json.loads(line))
+        except ValueError:
+            pass
+    return out
+
+
+def mode_spoof(d):
+    sub = Sub()
+    cfg, key = with_commands(d)
+    cfg, pub = with_signing(d, cfg)
+    raw = []   # the daemon's own contacts_t, as they came
+    rx = lcmwire.Receiver(URL)
+    rx.subscribe("CONTACTD_CONTACTS", lambda ch, data: raw.append(bytes(data)))
+    p = start(d, cfg)
+    check(wait_status(sub), "status from the daemon (signing its outputs)")
+    s0 = sub.latest()
+    check(s0 is not None and s0.nsig == 64, "its status is signed (nsig %s)" % (s0.nsig if s0 else None))
+    sups = {}
+    for name, cmd in (("C", [BIN + "/contactd-supervisor-example"]),
+                      ("Python", [dh.sys.executable, "tools/examples/supervisor.py"])):
+        out = os.path.join(d, "sup-%s.jsonl" % name)
+        sups[name] = (subprocess.Popen(cmd + ["--url", URL, "--pubkey", pub, "--json", "--heartbeat-ms", "1000"],
+                                       stdout=open(out, "w"), stderr=subprocess.PIPE, text=True), out)
+    for q, _ in sups.values():
+        q.stderr.readline()
+    for _ in range(30):
+        rx.handle_timeout(50)
+    time.sleep(1.0)
+    # The daemon is in FAULT (no robot on the bed's buses): the supervisors stop.
+    # From another host: 20 spoofed "RUNNING" datagrams, straight to the port.
+    def lcm_dgram(ch, payload, seq=1):
+        return struct.pack(">II", lcmwire.MAGIC_SHORT, seq) + ch.encode() + b"\0" + payload
+    with Remote() as r:
+        r.send([lcm_dgram("CONTACTD_CONTACTS", spoof_contacts(10 ** 9 + k, 10 ** 9 + k), k) for k in range(20)],
+               "10.9.0.1", PORT)
+        time.sleep(1.0)
+    # From this host: 200 Hz for a second, unsigned.
+    tx = lcmwire.Sender(URL)
+    for k in range(200):
+        tx.publish("CONTACTD_CONTACTS", spoof_contacts(2 * 10 ** 9 + k, 2 * 10 ** 9 + k))
+        time.sleep(0.005)
+    time.sleep(0.5)
+    for name, (q, out) in sups.items():
+        rows = decisions(out)
+        none = [r for r in rows if r["decision"] != "STOP"]
+        spoofs = [r for r in rows if "not from contactd" in r["reason"]]
+        check(rows and not none, "%s supervisor, daemon in FAULT: never anything but STOP through 20 spoofs from "
+              "another host and 200 from this one (%d decisions, %d not STOP)" % (name, len(rows), len(none)))
+        check(spoofs, "%s supervisor said the spoofs were not from contactd (%r)" %
+              (name, spoofs[0]["reason"] if spoofs else rows[-1:]))
+    # The daemon killed: spoofs at 200 Hz and replays of its own messages.
+    for _ in range(10):
+        rx.handle_timeout(20)
+    captured = raw[-50:]
+    check(len(captured) >= 10, "captured %d of the daemon's own contacts_t to replay" % len(captured))
+    marks = {name: len(decisions(out)) for name, (q, out) in sups.items()}
+    p.kill()
+    p.wait()
+    t_end = time.monotonic() + 2.0
+    k = 0
+    while time.monotonic() < t_end:
+        tx.publish("CONTACTD_CONTACTS", spoof_contacts(3 * 10 ** 9 + k, 3 * 10 ** 9 + k))
+        if captured:
+            tx.publish("CONTACTD_CONTACTS", captured[k % len(captured)])
+        k += 1
+        time.sleep(0.005)
+    time.sleep(0.3)
+    for name, (q, out) in sups.items():
+        rows = decisions(out)[marks[name]:]
+        check(all(r["decision"] == "STOP" for r in rows) and
+              any("not from contactd" in r["reason"] or "heartbeat" in r["reason"] for r in rows),
+              "%s supervisor, daemon killed: %d spoofs and replays at 200 Hz over 2 s, only STOP (%s)" %
+              (name, k, sorted(set(r["reason"][:50] for r in rows))))
+        check(q.poll() is None, "%s supervisor still running" % name)
+        q.terminate()
+        q.wait(timeout=10)
+    rx.close()
+    # A forged success ack against the daemon's real refusal of a set_payload.
+    p = start(d, cfg)
+    check(wait_status(sub), "the daemon again (commands on, signing)")
+    forge = lcmwire.Receiver(URL)
+    forged = []
+
+    def on_cmd(ch, data):
+        try:
+            c = command_t.decode(data)
+        except Exception:
+            return
+        if not c.client.startswith("cell-"):
+            return
+        a = ack_t()
+        a.utime, a.seq, a.client, a.command, a.success = time.time_ns() // 1000, c.seq, c.client, c.command, True
+        a.reason, a.values, a.sig = "ok", [2.0, 0.0, 0.0, 0.05], b""
+        a.nvalues = len(a.values)
+        tx.publish("CONTACTD_ACK", a.encode())   # at once: before the daemon can answer
+        forged.append(c.seq)
+
+    forge.subscribe("CONTACTD_COMMAND", on_cmd)
+    runs = 10
+    for name, cmd in (("C", [BIN + "/contactd-supervisor-example"]),
+                      ("Python", [dh.sys.executable, "tools/examples/supervisor.py"])):
+        refused = believed = 0
+        for run in range(runs):
+            q = subprocess.Popen(cmd + ["--url", URL, "--pubkey", pub, "--key", key, "--client", "cell-%s-%d" % (name, run),
+                                        "--json", "--heartbeat-ms", "5000"],
+                                 stdin=subprocess.PIPE, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+            q.stderr.readline()
+            q.stdin.write("grasp part_2kg\n")
+            q.stdin.flush()
+            end = time.monotonic() + 5
+            while time.monotonic() < end:
+                forge.handle_timeout(20)
+            q.terminate()
+            out, _ = q.communicate(timeout=10)
+            rows = [json.loads(x) for x in out.splitlines() if x.strip()]
+            acks = [r for r in rows if "payload" in r]
+            stops = [r for r in rows if r.get("decision") == "STOP" and "set_payload refused" in r.get("reason", "")]
+            believed += any(r["success"] for r in acks)
+            refused += bool(acks and not acks[0]["success"] and stops)
+        check(believed == 0 and refused == runs,
+              "%s supervisor: the forged success ack beat the real refusal in %d of %d runs; the refusal stopped "
+              "the cell in %d" % (name, believed, runs, refused))
+    check(len(forged) >= 2 * runs, "a forged ack went out for each command (%d)" % len(forged))
+    forge.close()
+    check(stop(p, d) == 0, "exits 0")
+    sub.close()
+
+
 def mode_exposure(d):
     cfg = config(d)
     # The group routed through a CAN interface stands for a LAN one here (the
@@ -641,7 +800,7 @@ def mode_signals(d):
 
 def main():
     mode = sys.argv[1] if len(sys.argv) > 1 else ""
-    fn = {"datagrams": mode_datagrams, "commands": mode_commands, "exposure": mode_exposure, "wire": mode_wire,
+    fn = {"datagrams": mode_datagrams, "commands": mode_commands, "exposure": mode_exposure, "wire": mode_wire, "spoof": mode_spoof,
           "wire-open": mode_wire_open,
           "signals": mode_signals}.get(mode)
     if not fn:

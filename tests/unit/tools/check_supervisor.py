@@ -4,7 +4,11 @@ supervisor's decisions must be the ones written down here by hand from the
 policy table. Then the heartbeat contract: no contacts_t at the start or for
 longer than the timeout is STOP, and so is any state but RUNNING. Crafted
 datagrams on the channel (the 0xFFFFFFFF string length, a count of 2^31-1)
-are refused by both, which keep going.
+are refused by both, which keep going. Then that they believe only contactd:
+this script signs as the daemon does (a key pair of contactd-keygen's), and
+an unsigned message, one signed with another key or for another channel, a
+replayed one, a stale one are each a STOP held for --distrust-ms, while
+--unsigned (the negative control) takes the same unsigned message.
 
   check_supervisor.py C_BINARY PY_SCRIPT PYTHON URL
 
@@ -14,6 +18,7 @@ import math
 import os
 import subprocess
 import sys
+import tempfile
 import time
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
@@ -23,6 +28,16 @@ from contactd import status_t  # noqa: E402
 
 cbin, pyscript, python, url = sys.argv[1:5]
 CH = "T_SUP_CONTACTS"
+KEYS = tempfile.mkdtemp(prefix="cdt-sup-")
+SIGNER = fx.Signer(KEYS)
+OTHER = fx.Signer(KEYS, name="other.key")
+
+
+def signed(msg, instance=1, utime=None, signer=SIGNER, channel=CH):
+    """msg as contactd would send it now."""
+    msg.instance = instance
+    msg.utime = fx.now_us() if utime is None else utime
+    return signer.signed(channel, msg)
 P = [0.3, 0.1, 0.5]
 
 
@@ -71,7 +86,7 @@ def check(cond, what):
         failures.append(what)
 
 
-common = ["--url", url, "--channel", CH, "--json", "--heartbeat-ms", "20000"]
+common = ["--url", url, "--channel", CH, "--json", "--heartbeat-ms", "20000", "--pubkey", SIGNER.pub]
 procs = {
     "C --every": [cbin] + common + ["--every", "--count", str(len(SCRIPT))],
     "C": [cbin] + common + ["--count", str(len(SCRIPT))],
@@ -92,7 +107,7 @@ try:
             for d in crafted():
                 lc.publish(CH, d)
             time.sleep(0.03)
-        lc.publish(CH, msg.encode())
+        lc.publish(CH, signed(msg))
         time.sleep(0.03)
     outs = {}
     for name, p in running.items():
@@ -132,7 +147,7 @@ check([r["reason"] for r in a] == [r["reason"] for r in b], "C and Python give t
 # The heartbeat. A timeout of 1 s (the bed's scheduling can stall for 100 ms):
 # nothing at the start -> STOP; messages every 20 ms -> NONE; a 3 s silence ->
 # STOP; messages again -> NONE.
-HB = ["--url", url, "--channel", CH, "--json", "--heartbeat-ms", "1000"]
+HB = ["--url", url, "--channel", CH, "--json", "--heartbeat-ms", "1000", "--pubkey", SIGNER.pub]
 hb = {"C": [cbin] + HB, "Python": [python, pyscript] + HB}
 running = {k: subprocess.Popen(v, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True) for k, v in hb.items()}
 try:
@@ -142,7 +157,7 @@ try:
     time.sleep(1.6)
     for phase in range(2):
         for k in range(25):
-            lc.publish(CH, fx.contacts(100 * (phase + 1) + k, []).encode())
+            lc.publish(CH, signed(fx.contacts(100 * (phase + 1) + k, [])))
             time.sleep(0.02)
         if phase == 0:
             time.sleep(3.0)
@@ -159,6 +174,66 @@ finally:
     for p in running.values():
         if p.poll() is None:
             p.kill()
+
+# Only contactd's messages: each kind of impostor is a STOP (held 300 ms),
+# contactd's own afterwards NONE again; the replay is of a message already
+# taken. --unsigned, the negative control, believes the unsigned one.
+SP = ["--url", url, "--channel", CH, "--json", "--heartbeat-ms", "20000", "--every", "--distrust-ms", "300",
+      "--max-skew-ms", "3000"]
+sp = {"C": [cbin] + SP + ["--pubkey", SIGNER.pub], "Python": [python, pyscript] + SP + ["--pubkey", SIGNER.pub],
+      "C --unsigned": [cbin] + SP + ["--unsigned"], "Python --unsigned": [python, pyscript] + SP + ["--unsigned"]}
+running = {k: subprocess.Popen(v, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True) for k, v in sp.items()}
+try:
+    for name, p in running.items():
+        line = p.stderr.readline()
+        if "--unsigned" in name:
+            line = p.stderr.readline() if "unchecked" in line else line
+    lc = lcm.LCM(url)
+    time.sleep(0.3)
+    steps = []   # (what, bytes, expected decision, reason fragment, expected with --unsigned)
+    t = 200
+    kept = signed(fx.contacts(t + 1, []), instance=5)
+    plan = [("contactd's", kept, "NONE", "no contact", "NONE"),
+            ("unsigned", fx.contacts(t + 2, [], ).encode(), "STOP", "not signed", "NONE")]
+    for what, data, want, frag, want_u in plan:
+        steps.append((what, want, frag, want_u))
+        lc.publish(CH, data)
+        time.sleep(0.05)
+    # Within the 300 ms: contactd's own message is held at STOP.
+    lc.publish(CH, signed(fx.contacts(t + 3, []), instance=5))
+    steps.append(("contactd's within the distrust", "STOP", "not from contactd within", "NONE"))
+    time.sleep(0.45)
+    rest = [("contactd's after it", signed(fx.contacts(t + 4, []), instance=5), "NONE", "no contact", "NONE"),
+            ("another key's", signed(fx.contacts(t + 5, []), instance=5, signer=OTHER), "STOP", "signature not contactd",
+             "NONE"),
+            ("replayed", kept, "STOP", "replayed", "NONE"),
+            ("stale", signed(fx.contacts(t + 6, []), instance=5, utime=fx.now_us() - 5000000), "STOP", "too old", "NONE"),
+            ("signed for another channel", signed(fx.contacts(t + 7, []), instance=5, channel="CONTACTD_STATUS"), "STOP",
+             "signature not contactd", "NONE")]
+    for what, data, want, frag, want_u in rest:
+        time.sleep(0.45)
+        lc.publish(CH, data)
+        steps.append((what, want, frag, want_u))
+    time.sleep(0.5)
+    for p in running.values():
+        p.terminate()
+    for name, p in running.items():
+        out, err = p.communicate(timeout=15)
+        rows = [json.loads(x) for x in out.splitlines() if x.strip()]
+        unsigned = "--unsigned" in name
+        got = [(r["decision"], r["reason"]) for r in rows]
+        want = [(w_u if unsigned else w, None if unsigned else f) for _, w, f, w_u in steps]
+        ok = len(got) == len(want) and all(g[0] == w[0] and (w[1] is None or w[1] in g[1]) for g, w in zip(got, want))
+        check(ok, f"{name}: {', '.join(s[0] + ' -> ' + (s[3] if unsigned else s[1]) for s in steps)} (got {got})")
+finally:
+    for p in running.values():
+        if p.poll() is None:
+            p.kill()
+# No public key and not --unsigned: refused at the start, with the remedy.
+for name, cmd in (("C", [cbin, "--url", url]), ("Python", [python, pyscript, "--url", url])):
+    p = subprocess.run(cmd, capture_output=True, text=True, timeout=30, env={**os.environ, "CONTACTD_CONFIG": ""})
+    check(p.returncode == 1 and "no public key" in p.stderr and "contactd-keygen" in p.stderr,
+          f"{name}: no public key: refuses to start and says how to get one ({p.stderr.strip()[-120:]!r})")
 
 # A rule given on the command line replaces the default one.
 p = subprocess.run([cbin, "--rule", "ee_ft=100,200", "--rule", "bad"], capture_output=True, text=True)

@@ -184,3 +184,42 @@ def crafted_contacts():
     head = h + struct.pack(">qqqbq", 1, 2, 3, 1, 0)
     return [head + struct.pack(">iI", 1, 0xFFFFFFFF) + b"x\0",
             head + struct.pack(">ii", 0, 0x7FFFFFFF)]
+
+
+class Signer:
+    """Signs messages as the daemon does (wire/sign.h), for the tests that
+    play contactd: a key pair from contactd-keygen, libsodium through ctypes.
+    signed(channel, msg) -> the datagram payload; fresh(m) stamps m with
+    this host's clock."""
+
+    def __init__(self, directory, keygen=os.path.join(REPO, "build", "bin", "contactd-keygen"), name="out.key"):
+        import ctypes
+        import subprocess
+        sys.path.insert(0, os.path.join(REPO, "wire"))
+        import lcmwire
+        self.lcmwire, self.ctypes = lcmwire, ctypes
+        self.key = os.path.join(directory, name)
+        self.pub = self.key + ".pub"
+        subprocess.run([keygen, "--force", self.key], check=True, capture_output=True)
+        seed = lcmwire.read_key_file(self.key, "the signing key", 32, secret=True)
+        self.lib = lcmwire._libsodium()
+        self.pk, self.sk = ctypes.create_string_buffer(32), ctypes.create_string_buffer(64)
+        self.lib.crypto_sign_seed_keypair(self.pk, self.sk, seed)
+
+    def sign_bytes(self, channel, data):
+        import hashlib
+        data = bytes(data)
+        assert data[-2:] == b"\0\0", "a message to sign ends with nsig = 0"
+        m = self.lcmwire.SIG_DOMAIN + channel.encode() + b"\0" + hashlib.blake2b(data, digest_size=32).digest()
+        sig = self.ctypes.create_string_buffer(64)
+        self.lib.crypto_sign_detached(sig, None, m, self.ctypes.c_ulonglong(len(m)), self.sk)
+        return data[:-2] + b"\x00\x40" + sig.raw
+
+    def signed(self, channel, msg):
+        msg.nsig, msg.sig = 0, b""
+        return self.sign_bytes(channel, msg.encode())
+
+
+def now_us():
+    import time
+    return time.time_ns() // 1000
