@@ -287,6 +287,11 @@ rt:
 lcm:
   url: "udpm://239.255.76.67:7667?ttl=0"
   network: false
+  # Signed outputs (docs/safety.md): contacts, status, events and acks carry an
+  # Ed25519 signature that supervisors check with the public key. Make a pair
+  # with `contactd-keygen FILE` (FILE readable by the service user only):
+  # sign_key: /etc/contactd/output.key
+  # public_key: /etc/contactd/output.key.pub
   channels: {residual: CONTACTD_RESIDUAL, contacts: CONTACTD_CONTACTS,
              status: CONTACTD_STATUS, command: CONTACTD_COMMAND, ack: CONTACTD_ACK,
              events: CONTACTD_EVENTS}
