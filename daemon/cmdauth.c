@@ -74,10 +74,25 @@ int cdd_auth_check(cdd_auth *a, const contactd_command_t *m, int64_t now_real_ns
 	for (c = 0; c < a->nclients; c++)
 		if (!strcmp(a->client[c].name, m->client))
 			break;
-	if (c < a->nclients && m->seq <= a->client[c].seq)
-		return CDD_AUTH_REPLAY;
+	if (c < a->nclients) {
+		const cdd_auth_client *k = &a->client[c];
+		if (m->utime == k->utime && m->seq == k->seq && !sodium_memcmp(m->mac, k->mac, CDD_MAC_BYTES))
+			return CDD_AUTH_DUPLICATE;
+		if (m->utime < k->utime || (m->utime == k->utime && m->seq <= k->seq))
+			return CDD_AUTH_REPLAY;
+	}
 	if (c == a->nclients && a->nclients == CDD_AUTH_MAX_CLIENTS)
 		return CDD_AUTH_CLIENTS;
+	/* An authentic, fresh command uses up its place in the order whatever
+	 * happens to it next (rate limit, bad target, robot moving): the same
+	 * bytes cannot be accepted later. */
+	if (c == a->nclients) {
+		memcpy(a->client[c].name, m->client, cl + 1);
+		a->nclients++;
+	}
+	a->client[c].utime = m->utime;
+	a->client[c].seq = m->seq;
+	memcpy(a->client[c].mac, m->mac, CDD_MAC_BYTES);
 	/* Refill, then take a token. */
 	if (a->refill_ns == INT64_MIN)
 		a->refill_ns = now_mono_ns;
@@ -91,13 +106,6 @@ int cdd_auth_check(cdd_auth *a, const contactd_command_t *m, int64_t now_real_ns
 	if (a->tokens < 1.0)
 		return CDD_AUTH_RATE;
 	a->tokens -= 1.0;
-	/* An authentic, fresh command uses up its seq even if it is refused
-	 * later (bad target, robot moving): it cannot be sent again. */
-	if (c == a->nclients) {
-		memcpy(a->client[c].name, m->client, cl + 1);
-		a->nclients++;
-	}
-	a->client[c].seq = m->seq;
 	return CDD_AUTH_OK;
 }
 
@@ -111,7 +119,8 @@ const char *cdd_auth_reason(int r)
 	case CDD_AUTH_STALE: return "refused: too old (utime outside commands.max_skew_ms)";
 	case CDD_AUTH_FUTURE: return "refused: utime in the future (outside commands.max_skew_ms)";
 	case CDD_AUTH_BEFORE_START: return "refused: signed before the daemon started";
-	case CDD_AUTH_REPLAY: return "refused: seq not above the client's last accepted one (replay?)";
+	case CDD_AUTH_REPLAY: return "refused: not after the client's last command (utime, seq): a replay?";
+	case CDD_AUTH_DUPLICATE: return "refused: a duplicate of the client's last command (already answered)";
 	case CDD_AUTH_CLIENTS: return "refused: too many clients";
 	case CDD_AUTH_RATE: return "refused: rate limit (commands.rate_hz)";
 	default: return "refused";

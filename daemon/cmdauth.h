@@ -8,8 +8,14 @@
  *   2. its utime (the sender's CLOCK_REALTIME, µs) is within max_skew of the
  *      daemon's clock, and not before the daemon started (a command recorded
  *      before a restart cannot be replayed after it);
- *   3. its seq is above the last one accepted from the same client (up to
- *      CDD_AUTH_MAX_CLIENTS clients; only authenticated clients take a slot);
+ *   3. it comes after the last command authenticated from the same client,
+ *      ordered by (utime, seq): a command is its bytes, and the same bytes
+ *      again are a duplicate (not answered), anything at or before the last
+ *      a replay. The order is recorded before the rate limit and before the
+ *      command's own rules, so a command refused for any reason cannot be
+ *      sent again later; and since utime leads, no value of seq holds a
+ *      client back beyond the skew window (up to CDD_AUTH_MAX_CLIENTS
+ *      clients; only authenticated clients take a slot);
  *   4. the token bucket (rate_hz, burst) has a token left.
  * Each refusal has its own code, so the channel's account (status_t) can say
  * why. Pure logic on caller-owned state: no I/O after cdd_key_load, no LCM.
@@ -53,14 +59,16 @@ typedef enum {
 	CDD_AUTH_STALE,             /* utime older than max_skew */
 	CDD_AUTH_FUTURE,            /* utime later than max_skew */
 	CDD_AUTH_BEFORE_START,      /* utime before the daemon started */
-	CDD_AUTH_REPLAY,            /* seq not above the client's last */
+	CDD_AUTH_REPLAY,            /* (utime, seq) not after the client's last */
+	CDD_AUTH_DUPLICATE,         /* the client's last command again, byte for byte */
 	CDD_AUTH_CLIENTS,           /* a new client beyond CDD_AUTH_MAX_CLIENTS */
 	CDD_AUTH_RATE,              /* no token left */
 } cdd_auth_result;
 
 typedef struct {
 	char name[CDD_CLIENT_MAX + 1];
-	int64_t seq;                /* last accepted */
+	int64_t utime, seq;         /* the last authenticated command */
+	unsigned char mac[CDD_MAC_BYTES];
 } cdd_auth_client;
 
 typedef struct {
@@ -79,8 +87,8 @@ typedef struct {
 void cdd_auth_init(cdd_auth *a, const cdd_key *k, int64_t start_real_ns, double max_skew_ms,
 		   double rate_hz, double burst);
 
-/* Checks m (see the top of this file); on CDD_AUTH_OK the client's seq is
- * recorded and a token taken. now_real_ns: CLOCK_REALTIME, now_mono_ns:
+/* Checks m (see the top of this file); once it is authenticated and fresh
+ * its (utime, seq) is recorded, whatever follows; on CDD_AUTH_OK a token is taken. now_real_ns: CLOCK_REALTIME, now_mono_ns:
  * CLOCK_MONOTONIC (the bucket). */
 int cdd_auth_check(cdd_auth *a, const contactd_command_t *m, int64_t now_real_ns, int64_t now_mono_ns);
 

@@ -234,12 +234,20 @@ int cdd_commands_handle(cdd_commands *C, const contactd_command_t *m, int64_t t_
 			P->cmd.unauthenticated++;
 			return refuse_unauth(C, m, t_ns, mono_ns, cdd_auth_reason(a));
 		}
-		if (a == CDD_AUTH_RATE)
+		if (a == CDD_AUTH_RATE) {
 			P->cmd.rate_limited++;
-		else
-			P->cmd.replayed++;
-		cdd_pub_ack(P, t_ns, m->seq, client, name, target, false, cdd_auth_reason(a));
-		return 1;
+			cdd_pub_ack(P, t_ns, m->seq, client, name, target, false, cdd_auth_reason(a));
+			return 1;
+		}
+		P->cmd.replayed++;
+		/* A copy of what was answered already gets no second answer (2 000
+		 * copies, one ack); other replays are answered at a bounded rate,
+		 * as unauthenticated datagrams are (no amplification). */
+		if (a == CDD_AUTH_DUPLICATE) {
+			P->cmd.rejected++;
+			return 2;
+		}
+		return refuse_unauth(C, m, t_ns, mono_ns, cdd_auth_reason(a));
 	}
 	return cdd_commands_dispatch(C, m, t_ns, mono_ns);
 }

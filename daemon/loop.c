@@ -672,6 +672,12 @@ static void apply_commands(cdd_loop *L)
 		}
 		break;
 	case CDD_CMD_THRESHOLDS:
+		/* New levels decide a contact present now: raised, they release
+		 * it while it lasts (as a reset would hide it). */
+		if (L->prev_contacts_sig) {
+			code = CDD_CMD_ECONTACT;
+			break;
+		}
 		if (cd_ws_set_contact_thresholds(L->ws, c->sensor, c->offset[0], c->offset[1],
 						 c->offset[2], c->offset[3]) != 0)
 			code = CDD_CMD_EINVAL;

@@ -297,10 +297,28 @@ def mode_commands(d):
     os.chmod(bad, 0o644)
     rc, out = client("C", bad, "tare")
     check(rc == 3 and "readable by its owner only" in out, "C client refuses a world-readable key (%r)" % out)
-    # The same seq twice.
-    rc1, _ = client("C", key, "--seq", "5", "tare", "nosuch", client_name="replayer")
-    rc2, out = client("C", key, "--seq", "5", "tare", "nosuch", client_name="replayer")
-    check(rc1 == 1 and rc2 == 1 and "seq not above" in out, "a replayed seq refused (%r)" % out)
+    # Recorded and replayed: the same bytes 200 times get one answer; an older
+    # command of the same client after a newer one is refused.
+    import command as cl0   # tools/examples/command.py
+    rec = command_t()
+    rec.utime = time.time_ns() // 1000
+    rec.seq, rec.client, rec.command, rec.target, rec.params, rec.nparams = 5, "replayer", "tare", "nosuch", [], 0
+    data = cl0.sign(rec, bytes.fromhex(KEY)).encode()
+    tx0 = lcmwire.Sender(URL)
+    for _ in range(200):
+        tx0.publish("CONTACTD_COMMAND", data)
+    time.sleep(1.5)
+    answers = [a for a in sub.acks if a.client == "replayer" and a.seq == 5]
+    check(len(answers) == 1, "200 copies of one command: %d answer(s)" % len(answers))
+    rc1, _ = client("C", key, "--seq", "7", "tare", "nosuch", client_name="replayer2")
+    old = command_t()
+    old.utime = time.time_ns() // 1000 - 300000
+    old.seq, old.client, old.command, old.target, old.params, old.nparams = 6, "replayer2", "tare", "nosuch", [], 0
+    tx0.publish("CONTACTD_COMMAND", cl0.sign(old, bytes.fromhex(KEY)).encode())
+    time.sleep(1.0)
+    late = [a for a in sub.acks if a.client == "replayer2" and a.seq == 6]
+    check(rc1 == 1 and late and "not after the client's last command" in late[0].reason,
+          "a command older than the client's last refused (%r)" % (late[0].reason if late else None))
     # A reset flood at 200 Hz: all but the first refused.
     import command as cl   # tools/examples/command.py
     lc = lcmwire.Sender(URL)

@@ -234,13 +234,20 @@ START_TEST(t_refusals_and_reset)
 	send_cmd(11, "tare", "nosuch_ft");
 	send_cmd(12, "set_thresholds", "ee_ft");   /* no params */
 	send_cmd(13, "dance", "");
-	send_cmd(4, "tare", "");                    /* below the client's last seq */
+	{	/* older than the client's last command: a replay */
+		contactd_command_t m;
+		unsigned char mac[CDD_MAC_BYTES];
+		fill(&m, mac, 4, "test", "tare", "", 0, NULL);
+		m.utime -= 200000;
+		ck_assert_int_eq(cdd_cmd_mac(&key, &m, mac), 0);
+		handle(&m);
+	}
 	send_cmd(15, "reset_observer", "ee_ft");
 	run_to(110);
 	expect_ack(11, 0, "unknown sensor 'nosuch_ft'");
 	expect_ack(12, 0, "expected params [force_on, force_off, moment_on, moment_off]");
 	expect_ack(13, 0, "unknown command 'dance'");
-	expect_ack(4, 0, "seq not above the client's last");
+	expect_ack(4, 0, "not after the client's last command");
 	expect_ack(15, 0, "takes no target");
 	uint64_t resets = L.resets;
 	send_cmd(16, "reset_observer", "");
@@ -334,13 +341,12 @@ START_TEST(t_thresholds)
 	write_config(1);
 	synth_opts o = pushed(4000, 1000, 12.0);
 	start(&o);
-	run_to(2000);
-	ck_assert_msg(ee_active(), "the 12 N push shows on ee_ft");
+	run_to(500);
 	send_thresholds(40, "ee_ft", 5.0, 6.0, 1.0, 0.5);      /* off above on */
 	send_thresholds(41, "nosuch", 10, 5, 1, 0.5);
 	send_thresholds(42, "ee_ft", 1e300, 4000.0, 3000.0, 2000.0);   /* switch detection off */
 	send_thresholds(43, "ee_ft", 30.0, 15.0, 5.0, 3.0);
-	run_to(2010);
+	run_to(510);
 	expect_ack(40, 0, "on > off >= 0");
 	expect_ack(41, 0, "unknown segment 'nosuch'");
 	expect_ack(42, 0, "force_on 1e+300 N outside commands.force_on [2, 60] N");
@@ -350,9 +356,19 @@ START_TEST(t_thresholds)
 	ck_assert(t[0] == 30.0 && t[1] == 15.0 && t[2] == 5.0 && t[3] == 3.0);
 	/* The status carries the levels in force. */
 	ck_assert(P.last.thresholds[2][0] == 30.0 && P.last.thresholds[2][3] == 3.0);
-	/* 12 N is below the new release level of 15 N. */
-	run_to(3500);
+	/* The 12 N push from tick 1000 is below the new level of 30 N. */
+	run_to(2000);
 	ck_assert(!ee_active());
+	/* Back to 5 N: now it shows, and while it lasts the levels stay. */
+	send_thresholds(44, "ee_ft", 5.0, 3.0, 0.8, 0.48);
+	run_to(2500);
+	expect_ack(44, 1, "ok");
+	ck_assert(ee_active());
+	send_thresholds(45, "ee_ft", 30.0, 15.0, 5.0, 3.0);
+	run_to(2510);
+	expect_ack(45, 0, "contact active");
+	run_to(3500);
+	ck_assert(ee_active());
 	stop();
 }
 END_TEST
@@ -390,13 +406,15 @@ START_TEST(t_attacker)
 	handle(&m);
 	expect_ack(52, 0, "wrong mac");
 	ck_assert_int_eq(P.cmd.unauthenticated, 3);
-	/* Recorded and sent again: the genuine one is taken, the copy refused. */
+	/* Recorded and sent again: the genuine one is taken, the copy refused
+	 * without a second answer. */
 	fill(&m, mac, 53, "tool", "tare", "nosuch", 0, NULL);
 	ck_assert_int_eq(handle(&m), 1);
 	ck_assert_int_eq(P.cmd.replayed, 0);
-	ck_assert_int_eq(handle(&m), 1);
+	ck_assert_int_eq(handle(&m), 2);
 	ck_assert_int_eq(P.cmd.replayed, 1);
-	ck_assert(strstr(P.cmd.last_refused, "tool 53 tare nosuch: refused: seq not above"));
+	run_to((int)L.tick + 5);
+	expect_ack(53, 0, "unknown sensor");   /* once (ack() fails on two) */
 	/* Too old, from the future, from before the daemon started. */
 	fill(&m, mac, 60, "tool", "tare", "", 0, NULL);
 	m.utime -= 10000000;
@@ -417,6 +435,72 @@ START_TEST(t_attacker)
 	double t[4];
 	ck_assert_int_eq(cd_ws_contact_thresholds(L.ws, 2, t), 0);
 	ck_assert(t[0] == t0[0] && t[1] == t0[1] && t[2] == t0[2] && t[3] == t0[3]);
+	ck_assert(ee_active());
+	stop();
+}
+END_TEST
+
+
+/* Freshness covers a command's bytes: a rate-limited command sent again
+ * later is not taken; 2 000 copies of one command get one answer; no seq
+ * (INT64_MAX included) holds its client back once time moves on; new
+ * thresholds are refused during a contact, as a reset is. */
+START_TEST(t_command_freshness)
+{
+	write_config(1);
+	synth_opts o = pushed(6000, 3000, 12.0);
+	start(&o);
+	run_to(1000);
+	double p4[4] = { 30, 20, 6, 4 };
+	contactd_command_t m, held;
+	unsigned char mac[CDD_MAC_BYTES], hmac[CDD_MAC_BYTES];
+	/* Empty the bucket (burst 5), then a command that is rate-limited. */
+	mono_step = 0;
+	for (int k = 0; k < 5; k++)
+		send_cmd(300 + k, "tare", "nosuch");
+	p4[0] = 31;
+	fill(&held, hmac, 310, "test", "set_thresholds", "ee_ft", 4, p4);
+	ck_assert_int_eq(handle(&held), 1);
+	run_to(1010);
+	expect_ack(310, 0, "rate limit");
+	/* 1.5 s later, tokens back: the same bytes are not accepted. */
+	mono_step = 1500000000;
+	ck_assert_int_eq(handle(&held), 2);
+	run_to(1020);
+	int ok;
+	char why[256];
+	ck_assert_int_eq(ack(310, &ok, why, sizeof why), 1);   /* still the one refusal only */
+	double t[4];
+	ck_assert_int_eq(cd_ws_contact_thresholds(L.ws, 2, t), 0);
+	ck_assert(t[0] != 31);
+	/* 2 000 copies of one command: one ack. */
+	mono_step = 1000;
+	fill(&m, mac, 400, "test", "tare", "nosuch", 0, NULL);
+	int answered = 0;
+	for (int k = 0; k < 2000; k++)
+		answered += handle(&m) == 1;
+	run_to(1030);
+	ck_assert_int_eq(answered, 1);
+	ck_assert_int_eq(ack(400, &ok, why, sizeof why), 1);
+	/* seq = INT64_MAX, then seq 1 at a later time: taken. */
+	mono_step = 1000000000;
+	fill(&m, mac, INT64_MAX, "test", "tare", "nosuch", 0, NULL);
+	handle(&m);
+	run_to(1040);
+	expect_ack(INT64_MAX, 0, "unknown sensor");
+	usleep(2000);
+	send_thresholds(1, "ee_ft", 6, 4, 1, 0.6);
+	run_to(1050);
+	expect_ack(1, 1, "ok");
+	/* A contact on the tool from tick 3000: new levels are refused while it lasts. */
+	run_to(3500);
+	ck_assert(ee_active());
+	usleep(2000);
+	send_thresholds(2, "ee_ft", 100, 90, 20, 10);
+	run_to(3510);
+	expect_ack(2, 0, "contact active");
+	ck_assert_int_eq(cd_ws_contact_thresholds(L.ws, 2, t), 0);
+	ck_assert(t[0] == 6);
 	ck_assert(ee_active());
 	stop();
 }
@@ -846,6 +930,7 @@ Suite *suite_commands(void)
 	tcase_add_test(tc, t_tare_zeroes_the_residual);
 	tcase_add_test(tc, t_thresholds);
 	tcase_add_test(tc, t_attacker);
+	tcase_add_test(tc, t_command_freshness);
 	tcase_add_test(tc, t_rate_limit);
 	tcase_add_test(tc, t_reset_flood);
 	tcase_add_test(tc, t_tare_press);
