@@ -59,3 +59,10 @@ spy: $(LCM_JAR)
 .PHONY: spy-classpath
 spy-classpath: $(LCM_JAR)
 	@echo $(SPY_CLASSPATH)
+
+# The crafted-log cases the log-reading tools must pass (tests/unit/tools/t_crafted_logs.sh);
+# not yet among the unit runners: tools/plots and tools/export are being moved
+# onto wire/lcmlog.py (the note in the tools' docs says what they must handle).
+.PHONY: check-crafted-logs
+check-crafted-logs: $(TOOLS_PYTHON) $(BIN)/contactd-export
+	tests/unit/tools/t_crafted_logs.sh
