@@ -8,6 +8,8 @@
 // Warnings and notes are kept in the model (cd_model_warning, cd_model_note).
 #include <yaml.h>
 
+#include "core/regular_file.h"
+
 #include <cerrno>
 #include <cmath>
 #include <cstdarg>
@@ -783,10 +785,10 @@ void build(Ctx &c, const Cfg &cfg, cd_model &m)
             c.fail(CD_EPARSE, cfg.urdf_line, "key 'model.urdf': '%s': %s", cfg.urdf.c_str(), why.c_str());
     }
     {
-        FILE *f = fopen(m.urdf_path.c_str(), "rb");
+        char why[512];
+        FILE *f = cd_open_regular(m.urdf_path.c_str(), CD_CAP_URDF, "the URDF", why, sizeof why);
         if (!f)
-            c.fail(CD_ENOENT, cfg.urdf_line, "key 'model.urdf': cannot open '%s': %s", m.urdf_path.c_str(),
-                   strerror(errno));
+            c.fail(errno == ENOENT ? CD_ENOENT : CD_EPARSE, cfg.urdf_line, "key 'model.urdf': %s", why);
         fclose(f);
     }
     robot::Robot &R = m.robot;
@@ -1385,11 +1387,14 @@ extern "C" int cd_model_load(const char *yaml_path, cd_model **out, char *err, s
         return CD_EINVAL;
     }
     Ctx c(err, errlen, yaml_path);
-    FILE *f = fopen(yaml_path, "rb");
+    char why[512];
+    FILE *f = cd_open_regular(yaml_path, CD_CAP_CONFIG, "the configuration", why, sizeof why);
     if (!f) {
+        int e = errno;
         if (err && errlen)
-            snprintf(err, errlen, "%s:0: cannot open: %s", yaml_path, strerror(errno));
-        return CD_ENOENT;
+            snprintf(err, errlen, "%s:0: %s", yaml_path,
+                     strncmp(why, yaml_path, strlen(yaml_path)) ? why : why + strlen(yaml_path) + 2);
+        return e == ENOENT ? CD_ENOENT : CD_EPARSE;
     }
     int deep_line = yaml_too_deep(f);
     if (deep_line) {

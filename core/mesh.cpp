@@ -10,7 +10,9 @@
 
 #include <cstdlib>
 #include <cstring>
-#include <functional>
+#include <vector>
+
+#include "core/regular_file.h"
 
 namespace cd {
 namespace mesh {
@@ -171,29 +173,139 @@ std::string resolve(const std::string &uri, const std::string &base_dir,
     return p[0] == '/' ? p : base_dir + "/" + p;
 }
 
+namespace {
+
+/* The deepest element nesting of an XML text, without parsing it (a parser
+ * that recurses is what must not see a deep file). Comments, CDATA,
+ * declarations and processing instructions are skipped. */
+int xml_depth(const char *p, size_t n)
+{
+    int depth = 0, deepest = 0;
+    const char *end = p + n;
+    auto skip_to = [&](const char *q, const char *tok) {
+        const void *f = memmem(q, (size_t)(end - q), tok, strlen(tok));
+        return f ? (const char *)f + strlen(tok) : end;
+    };
+    while (p < end) {
+        const char *lt = (const char *)memchr(p, '<', (size_t)(end - p));
+        if (!lt || lt + 1 >= end)
+            break;
+        if (!strncmp(lt, "<!--", 4) && lt + 4 <= end)
+            p = skip_to(lt + 4, "-->");
+        else if (!strncmp(lt, "<![CDATA[", 9) && lt + 9 <= end)
+            p = skip_to(lt + 9, "]]>");
+        else if (lt[1] == '?' || lt[1] == '!')
+            p = skip_to(lt + 2, ">");
+        else if (lt[1] == '/') {
+            depth--;
+            p = skip_to(lt + 2, ">");
+        } else {
+            const char *gt = skip_to(lt + 1, ">");
+            if (!(gt - lt >= 2 && gt[-2] == '/'))
+                deepest = ++depth > deepest ? depth : deepest;
+            p = gt;
+        }
+    }
+    return deepest;
+}
+
+bool ends_with(const std::string &s, const char *suffix)
+{
+    size_t n = strlen(suffix);
+    if (s.size() < n)
+        return false;
+    for (size_t i = 0; i < n; i++)
+        if (tolower((unsigned char)s[s.size() - n + i]) != suffix[i])
+            return false;
+    return true;
+}
+
+} // namespace
+
 bool read(const std::string &path, const Vec3 &scale, TriMesh *out, std::string *why)
 {
-    struct stat st;
-    if (stat(path.c_str(), &st) != 0) {
-        *why = std::string("cannot open: ") + strerror(errno);
+    char e[512];
+    FILE *f = cd_open_regular(path.c_str(), CD_CAP_MESH, "the mesh", e, sizeof e);
+    if (!f) {
+        const char *m = strncmp(e, path.c_str(), path.size()) ? e : e + path.size() + 2;
+        *why = m;
         return false;
+    }
+    std::vector<char> buf;
+    char chunk[65536];
+    size_t n;
+    while ((n = fread(chunk, 1, sizeof chunk, f)) > 0)
+        buf.insert(buf.end(), chunk, chunk + n);
+    fclose(f);
+    if (buf.empty()) {
+        *why = "an empty file";
+        return false;
+    }
+    // Bounds the format lets us check before assimp parses anything.
+    bool text_xml = ends_with(path, ".dae") || ends_with(path, ".xml") ||
+                    (buf.size() > 5 && !memcmp(buf.data(), "<?xml", 5));
+    if (text_xml) {
+        int d = xml_depth(buf.data(), buf.size());
+        if (d > MAX_DEPTH) {
+            *why = "XML nested " + std::to_string(d) + " elements deep, more than " + std::to_string(MAX_DEPTH);
+            return false;
+        }
+    }
+    if (ends_with(path, ".stl") && buf.size() >= 84 && memcmp(buf.data(), "solid", 5)) {
+        uint32_t nt = (uint32_t)(unsigned char)buf[80] | (uint32_t)(unsigned char)buf[81] << 8 |
+                      (uint32_t)(unsigned char)buf[82] << 16 | (uint32_t)(unsigned char)buf[83] << 24;
+        if (nt > MAX_TRIANGLES) {
+            *why = "a binary STL of " + std::to_string(nt) + " triangles, more than " + std::to_string(MAX_TRIANGLES);
+            return false;
+        }
     }
     Assimp::Importer imp;
     // ROS tools read COLLADA vertices in the file's own axes.
     imp.SetPropertyBool(AI_CONFIG_IMPORT_COLLADA_IGNORE_UP_DIRECTION, true);
     imp.SetPropertyInteger(AI_CONFIG_PP_SBP_REMOVE, aiPrimitiveType_POINT | aiPrimitiveType_LINE);
-    const aiScene *sc = imp.ReadFile(path, aiProcess_Triangulate | aiProcess_JoinIdenticalVertices |
-                                               aiProcess_SortByPType);
+    size_t dot = path.find_last_of('.');
+    std::string hint = dot == std::string::npos ? "" : path.substr(dot + 1);
+    const aiScene *sc = imp.ReadFileFromMemory(buf.data(), buf.size(), aiProcess_Triangulate |
+                                               aiProcess_JoinIdenticalVertices | aiProcess_SortByPType,
+                                               hint.c_str());
     if (!sc || !sc->mRootNode) {
         *why = std::string("not a mesh assimp can read: ") + imp.GetErrorString();
         return false;
     }
+    long faces = 0;
+    for (unsigned k = 0; k < sc->mNumMeshes; k++)
+        faces += sc->mMeshes[k]->mNumFaces;
+    if (faces > MAX_TRIANGLES) {
+        *why = std::to_string(faces) + " triangles, more than " + std::to_string(MAX_TRIANGLES);
+        return false;
+    }
     TriMesh m;
     m.path = path;
-    std::function<void(const aiNode *, const aiMatrix4x4 &)> walk = [&](const aiNode *n, const aiMatrix4x4 &T0) {
-        aiMatrix4x4 T = T0 * n->mTransformation;
-        for (unsigned k = 0; k < n->mNumMeshes; k++) {
-            const aiMesh *am = sc->mMeshes[n->mMeshes[k]];
+    // Depth first without recursion, the depth bounded (a scene can be deep
+    // in formats the check above cannot see into).
+    struct Item {
+        const aiNode *n;
+        aiMatrix4x4 T;
+        int depth;
+    };
+    std::vector<Item> stack{ { sc->mRootNode, aiMatrix4x4() * sc->mRootNode->mTransformation, 1 } };
+    long emitted = 0;
+    while (!stack.empty()) {
+        Item it = stack.back();
+        stack.pop_back();
+        if (it.depth > MAX_DEPTH) {
+            *why = "scene nodes nested more than " + std::to_string(MAX_DEPTH) + " levels deep";
+            return false;
+        }
+        const aiNode *nd = it.n;
+        const aiMatrix4x4 &T = it.T;
+        for (unsigned k = 0; k < nd->mNumMeshes; k++) {
+            const aiMesh *am = sc->mMeshes[nd->mMeshes[k]];
+            // A mesh referenced by many nodes is instanced: bound what is emitted too.
+            if ((emitted += am->mNumFaces) > MAX_TRIANGLES) {
+                *why = "more than " + std::to_string(MAX_TRIANGLES) + " triangles once instanced";
+                return false;
+            }
             int base = (int)(m.vertices.size() / 3);
             for (unsigned v = 0; v < am->mNumVertices; v++) {
                 aiVector3D p = T * am->mVertices[v];
@@ -201,8 +313,8 @@ bool read(const std::string &path, const Vec3 &scale, TriMesh *out, std::string 
                 m.vertices.push_back((double)p.y * scale.y());
                 m.vertices.push_back((double)p.z * scale.z());
             }
-            for (unsigned f = 0; f < am->mNumFaces; f++) {
-                const aiFace &fc = am->mFaces[f];
+            for (unsigned fi = 0; fi < am->mNumFaces; fi++) {
+                const aiFace &fc = am->mFaces[fi];
                 if (fc.mNumIndices != 3)
                     continue;
                 int a = base + (int)fc.mIndices[0], b = base + (int)fc.mIndices[1], c = base + (int)fc.mIndices[2];
@@ -214,10 +326,10 @@ bool read(const std::string &path, const Vec3 &scale, TriMesh *out, std::string 
                 m.triangles.push_back(c);
             }
         }
-        for (unsigned c = 0; c < n->mNumChildren; c++)
-            walk(n->mChildren[c], T);
-    };
-    walk(sc->mRootNode, aiMatrix4x4());
+        // Children pushed in reverse: visited in file order, as the recursion did.
+        for (unsigned c = nd->mNumChildren; c-- > 0;)
+            stack.push_back({ nd->mChildren[c], T * nd->mChildren[c]->mTransformation, it.depth + 1 });
+    }
     if (m.triangles.empty()) {
         *why = "no triangle in the file";
         return false;

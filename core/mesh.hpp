@@ -40,8 +40,16 @@ std::string resolve(const std::string &uri, const std::string &base_dir,
  * transforms applied, then scale (per axis). COLLADA files are read as
  * written (no up-axis rotation; their <unit> applies), as ROS tools do.
  * Degenerate triangles are dropped. Returns false with *why on a file that
- * cannot be read or holds no triangle.
+ * cannot be read or holds no triangle, and on one beyond the bounds below,
+ * checked before assimp parses it where the format allows: only a regular
+ * file of at most CD_CAP_MESH bytes (core/regular_file.h), XML (COLLADA)
+ * nested at most MAX_DEPTH elements deep (assimp and this walk recurse per
+ * level: 50 000 levels overflow the stack), a binary STL announcing at most
+ * MAX_TRIANGLES triangles, and after the import at most MAX_TRIANGLES
+ * triangles and MAX_DEPTH node levels in the scene.
  */
+constexpr int MAX_DEPTH = 256;
+constexpr long MAX_TRIANGLES = 500000;   // the largest published mesh: 351 394
 bool read(const std::string &path, const Vec3 &scale, TriMesh *out, std::string *why);
 
 } // namespace mesh

@@ -16,6 +16,7 @@
 #include <Eigen/Eigenvalues>
 
 #include "core/contactd_core.h"
+#include "core/regular_file.h"
 
 namespace cd {
 namespace urdf {
@@ -474,12 +475,18 @@ void read_text(const std::string &text, const std::string &path, robot::Robot *o
 
 void read(const std::string &path, robot::Robot *out, Diag &d)
 {
-    std::ifstream f(path, std::ios::binary);
+    char why[512];
+    FILE *f = cd_open_regular(path.c_str(), CD_CAP_URDF, "the URDF", why, sizeof why);
     if (!f)
-        d.fail(CD_ENOENT, path, 0, "cannot open: %s", strerror(errno));
-    std::stringstream ss;
-    ss << f.rdbuf();
-    read_text(ss.str(), path, out, d);
+        d.fail(errno == ENOENT ? CD_ENOENT : CD_EPARSE, path, 0, "%s",
+               strncmp(why, path.c_str(), path.size()) ? why : why + path.size() + 2);
+    std::string text;
+    char buf[65536];
+    size_t n;
+    while ((n = fread(buf, 1, sizeof buf, f)) > 0)
+        text.append(buf, n);
+    fclose(f);
+    read_text(text, path, out, d);
 }
 
 } // namespace urdf

@@ -13,6 +13,7 @@
 #include <sys/mman.h>
 #include <time.h>
 
+#include "core/regular_file.h"
 #include "drivers/busload.h"
 #include "drivers/candump.h"
 
@@ -296,9 +297,10 @@ int cdd_loop_open_buses(cdd_loop *L, char *report, size_t replen)
 
 int cdd_loop_load_log(cdd_loop *L, const char *path, char *err, size_t errlen)
 {
-	FILE *f = fopen(path, "r");
+	char why[512];
+	FILE *f = cd_open_regular(path, CD_CAP_LOG, "the log", why, sizeof why);
 	if (!f)
-		return fail(err, errlen, -ENOENT, "%s: cannot open log: %s", path, strerror(errno));
+		return fail(err, errlen, errno == ENOENT ? -ENOENT : -EINVAL, "%s", why);
 	cd_candump_report *rep = calloc(1, sizeof *rep);
 	if (!rep) {
 		fclose(f);

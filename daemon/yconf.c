@@ -1,5 +1,6 @@
 /* Strict YAML access for the daemon's configuration: see yconf.h. */
 #include "daemon/yconf.h"
+#include "core/regular_file.h"
 
 #include <errno.h>
 #include <math.h>
@@ -64,10 +65,12 @@ int cdd_yaml_load(cdd_yaml *y, const char *path, char *err, size_t errlen)
 	y->file = path;
 	y->err = err;
 	y->errlen = errlen;
-	FILE *f = fopen(path, "rb");
+	char why[512];
+	FILE *f = cd_open_regular(path, CD_CAP_CONFIG, "the configuration", why, sizeof why);
 	if (!f) {
-		set_err(y, "%s: cannot open configuration: %s", path, strerror(errno));
-		return -ENOENT;
+		int e = errno;
+		set_err(y, "%s", why);
+		return e == ENOENT ? -ENOENT : -EINVAL;
 	}
 	yaml_parser_t p;
 	size_t deep = 0;

@@ -4,6 +4,7 @@
  * the records are checked and laid out into the immutable cd_dbc.  The codec
  * is in dbc_codec.c. */
 #include "drivers/dbc.h"
+#include "core/regular_file.h"
 
 #include <ctype.h>
 #include <errno.h>
@@ -2133,13 +2134,9 @@ int cd_dbc_load_flags(cd_dbc *db, const char *path, unsigned flags, char *err, s
 	memset(db, 0, sizeof *db);
 	if (errsz)
 		err[0] = '\0';
-	FILE *fp = fopen(path, "rb");
-	if (!fp) {
-		int e = errno;
-		if (errsz)
-			snprintf(err, errsz, "%s: cannot open: %s", path, strerror(e));
-		return -e;
-	}
+	FILE *fp = cd_open_regular(path, CD_CAP_DBC, "the DBC", err, errsz);
+	if (!fp)
+		return -errno;
 	char *buf = NULL;
 	size_t n = 0, cap = 0;
 	int rc = 0;

@@ -388,11 +388,60 @@ def _libsodium():
     return _sodium
 
 
-def read_key_file(path, what, nbytes, secret=False):
-    """A key file of hexadecimal text (white space ignored), nbytes long;
-    only a regular file of at most 4 KiB is read. Raises ValueError or
-    OSError naming the file."""
+def read_regular(path, what, cap):
+    """The bytes of a regular file of at most cap bytes (a FIFO or a device
+    is refused before anything is read, and never blocks). Raises ValueError
+    or OSError naming the file and what it was for."""
     import stat
+    try:
+        fd = os.open(path, os.O_RDONLY | os.O_NONBLOCK | os.O_CLOEXEC)
+    except OSError as e:
+        raise OSError(e.errno, f"{path}: cannot open {what}: {e.strerror}") from None
+    try:
+        st = os.fstat(fd)
+        if not stat.S_ISREG(st.st_mode):
+            kind = "a directory" if stat.S_ISDIR(st.st_mode) else "a FIFO" if stat.S_ISFIFO(st.st_mode) else \
+                "a device" if stat.S_ISCHR(st.st_mode) or stat.S_ISBLK(st.st_mode) else "not a regular file"
+            raise ValueError(f"{path}: expected a regular file for {what}, got {kind}")
+        if st.st_size > cap:
+            raise ValueError(f"{path}: {what} is {st.st_size} bytes, above its cap of {cap}")
+        os.set_blocking(fd, True)
+        chunks = []
+        while True:
+            b = os.read(fd, 1 << 16)
+            if not b:
+                break
+            chunks.append(b)
+            if sum(map(len, chunks)) > cap:
+                raise ValueError(f"{path}: {what} grew above its cap of {cap} while it was read")
+        return b"".join(chunks)
+    finally:
+        os.close(fd)
+
+
+CAP_CONFIG = 4 << 20
+
+
+def load_config(path):
+    """A contactd configuration (YAML) as the tools read it: a regular file
+    of at most 4 MiB, parsed safely. Raises ValueError/OSError naming it."""
+    import yaml
+    text = read_regular(path, "the configuration", CAP_CONFIG)
+    try:
+        doc = yaml.safe_load(text.decode("utf-8", "replace"))
+    except yaml.YAMLError as e:
+        raise ValueError(f"{path}: not YAML: {str(e).splitlines()[0]}") from None
+    if doc is not None and not isinstance(doc, dict):
+        raise ValueError(f"{path}: expected a YAML mapping at the top")
+    return doc or {}
+
+
+def read_key_file(path, what, nbytes, secret=False, max_bytes=None):
+    """A key file of hexadecimal text (white space ignored), nbytes long (or
+    nbytes..max_bytes); only a regular file of at most 4 KiB is read. Raises
+    ValueError or OSError naming the file."""
+    import stat
+    hi = max_bytes or nbytes
     fd = os.open(path, os.O_RDONLY | os.O_NONBLOCK | os.O_CLOEXEC | os.O_NOFOLLOW)
     try:
         st = os.fstat(fd)
@@ -410,8 +459,9 @@ def read_key_file(path, what, nbytes, secret=False):
         key = bytes.fromhex(text)
     except ValueError:
         key = b""
-    if len(key) != nbytes:
-        raise ValueError(f"{path}: expected {2 * nbytes} hexadecimal digits for {what}, got {len(text)} characters")
+    if not nbytes <= len(key) <= hi:
+        want = f"{2 * nbytes}" if hi == nbytes else f"{2 * nbytes}..{2 * hi}"
+        raise ValueError(f"{path}: expected {want} hexadecimal digits for {what}, got {len(text)} characters")
     return key
 
 

@@ -35,15 +35,9 @@ from contactd import ack_t, command_t  # noqa: E402
 
 
 def read_key(path):
-    """The key's bytes; refused when others may read the file (as the daemon does)."""
-    st = os.stat(path)
-    if st.st_mode & (stat.S_IRWXG | stat.S_IRWXO):
-        raise ValueError(f"{path}: readable by group or others (mode {stat.S_IMODE(st.st_mode):04o}); chmod 600 it")
-    text = "".join(open(path).read().split())
-    key = bytes.fromhex(text)
-    if not 16 <= len(key) <= 64:
-        raise ValueError(f"{path}: expected 32..128 hexadecimal digits, got {len(text)}")
-    return key
+    """The key's bytes; refused when others may read the file (as the daemon
+    does), when it is not a regular file, or not 16..64 bytes of hex."""
+    return lcmwire.read_key_file(path, "the command key", 16, secret=True, max_bytes=64)
 
 
 def sign(msg, key):
@@ -55,9 +49,7 @@ def sign(msg, key):
 
 
 def lcm_section(path):
-    import yaml
-    with open(path) as fh:
-        doc = yaml.safe_load(fh) or {}
+    doc = lcmwire.load_config(path)
     sec = doc.get("lcm") or {}
     ch = sec.get("channels") or {}
     pk = sec.get("public_key")
@@ -89,7 +81,11 @@ def main():
     url, ch_cmd, ch_ack, network, pubkey = "", "CONTACTD_COMMAND", "CONTACTD_ACK", False, None
     config = a.config or os.environ.get("CONTACTD_CONFIG") or os.path.join(REPO, "config", "rig.yaml")
     if os.path.exists(config):
-        url, ch_cmd, ch_ack, network, pubkey = lcm_section(config)
+        try:
+            url, ch_cmd, ch_ack, network, pubkey = lcm_section(config)
+        except (OSError, ValueError, AttributeError) as e:
+            print(f"command.py: {e}", file=sys.stderr)
+            return 3
     url = a.url or url
     m = command_t()
     m.utime = time.time_ns() // 1000

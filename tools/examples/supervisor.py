@@ -130,9 +130,7 @@ def decode_checked(data):
 def lcm_section(path):
     """URL, the contacts, command and ack channels and lcm.network from a
     contactd configuration's `lcm:` section."""
-    import yaml
-    with open(path) as fh:
-        doc = yaml.safe_load(fh) or {}
+    doc = lcmwire.load_config(path)
     sec = doc.get("lcm") or {}
     chans = sec.get("channels") or {}
     return (sec.get("url", ""), chans.get("contacts") or sec.get("contacts_channel") or "CONTACTD_CONTACTS",
@@ -196,7 +194,10 @@ def main():
     if named and not os.path.exists(named):
         sys.exit(f"supervisor.py: {named}: no such configuration file")
     if os.path.exists(config):
-        url, channel, ch_cmd, ch_ack, network, pubkey = lcm_section(config)
+        try:
+            url, channel, ch_cmd, ch_ack, network, pubkey = lcm_section(config)
+        except (OSError, ValueError, AttributeError) as e:
+            sys.exit(f"supervisor.py: {e}")
     key = None
     if a.key:
         try:

@@ -1,5 +1,6 @@
 /* Reads the `lcm:` section of a contactd YAML file (see lcmconf.h). */
 #include "tools/monitor/lcmconf.h"
+#include "core/regular_file.h"
 
 #include <errno.h>
 #include <limits.h>
@@ -63,11 +64,9 @@ static const char *event_name(const yaml_event_t *e)
  * lcm:, 3 = inside lcm.<key>: mapping. Deeper nesting is skipped. */
 int cdt_lcmconf_load(const char *path, cdt_lcmconf *c, char *err, size_t errlen)
 {
-	FILE *f = fopen(path, "r");
-	if (!f) {
-		snprintf(err, errlen, "%s: cannot open: %s", path, strerror(errno));
-		return -ENOENT;
-	}
+	FILE *f = cd_open_regular(path, CD_CAP_CONFIG, "the configuration", err, errlen);
+	if (!f)
+		return errno == ENOENT ? -ENOENT : -EINVAL;
 	yaml_parser_t p;
 	yaml_event_t e;
 	int rc = 0;

@@ -243,7 +243,7 @@ START_TEST(t_errors_bind_messages)
 	ck_assert_msg(strncmp(err, want, strlen(want)) == 0 && strstr(err, "YAML syntax error"), "%s", err);
 	(void)line;
 	ck_assert_int_eq(cdd_config_load("/nonexistent/x.yaml", &(cdd_config){0}, err, sizeof err), -ENOENT);
-	ck_assert_msg(strstr(err, "/nonexistent/x.yaml: cannot open configuration"), "%s", err);
+	ck_assert_msg(strstr(err, "/nonexistent/x.yaml: cannot open the configuration"), "%s", err);
 }
 END_TEST
 
