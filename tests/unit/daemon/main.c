@@ -6,6 +6,7 @@ int main(void)
 {
 	SRunner *sr = srunner_create(suite_ring());
 	srunner_add_suite(sr, suite_hist());
+	srunner_add_suite(sr, suite_files());
 	srunner_add_suite(sr, suite_health());
 	srunner_add_suite(sr, suite_config());
 	srunner_add_suite(sr, suite_notify());

@@ -17,6 +17,7 @@ Suite *suite_logs(void);
 Suite *suite_lcmcheck(void);
 Suite *suite_fuzz(void);
 Suite *suite_outputs(void);
+Suite *suite_files(void);
 /* Allocation counter shared by the tests (test_alloc.c). */
 extern volatile int cdd_test_count_allocs;
 extern volatile long cdd_test_allocs;
