@@ -146,10 +146,23 @@ def bed_config(d):
             if line.lstrip().startswith(("base_ft: {", "ui_ft: {", "ee_ft: {")):
                 line = re.sub(r"\b(force_on|force_off|moment_on|moment_off): ([0-9.]+)",
                               lambda m: "%s: %g" % (m.group(1), k * float(m.group(2))), line)
+            # Signed outputs, as on a cell: a key pair of the run's own
+            # (supervisors get out.key.pub, bed_public_key).
+            if line == "  network: false\n":
+                line += "  sign_key: out.key\n  public_key: out.key.pub\n"
             g.write(line)
+    key = os.path.join(d, "out.key")
+    if not os.path.exists(key):
+        subprocess.run([BIN + "/contactd-keygen", key], check=True, capture_output=True)
     for n in ("rig.urdf", "rig.dbc"):
-        os.symlink(os.path.abspath("config/" + n), os.path.join(d, n))
+        if not os.path.lexists(os.path.join(d, n)):
+            os.symlink(os.path.abspath("config/" + n), os.path.join(d, n))
     return path
+
+
+def bed_public_key(d):
+    """The public key of the bed configuration's signed outputs."""
+    return os.path.join(d, "out.key.pub")
 
 
 def start_daemon(d, notify=None, config=None):

@@ -64,8 +64,8 @@ def run(d, cfg, key, sc, kind):
     cmd = ([BIN + "/contactd-supervisor-example"] if kind == "C" else
            [sys.executable, "tools/examples/supervisor.py"])
     out = open(os.path.join(d, "sup-%s.out" % kind), "w")
-    sup = subprocess.Popen(cmd + ["--url", URL, "--key", key, "--client", "cell-" + kind, "--heartbeat-ms",
-                                  "600000"], stdin=subprocess.PIPE, stdout=out, stderr=subprocess.STDOUT, text=True)
+    sup = subprocess.Popen(cmd + ["--url", URL, "--key", key, "--pubkey", dh.bed_public_key(d), "--client",
+                                  "cell-" + kind, "--heartbeat-ms", "600000"], stdin=subprocess.PIPE, stdout=out, stderr=subprocess.STDOUT, text=True)
     time.sleep(1.0)
     # The bed cannot keep a log's pace (its loop runs far below 8 kHz and the
     # replayer with it), so wall time says nothing of log time: the log is

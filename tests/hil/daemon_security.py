@@ -260,9 +260,13 @@ def mode_datagrams(d):
     sub.close()
 
 
+PUBKEY = []   # the bed's public key, once its configuration is written
+
+
 def client(kind, key, *args, client_name="cell"):
     cmd = ([BIN + "/contactd-command"] if kind == "C" else [dh.sys.executable, "tools/examples/command.py"])
-    r = subprocess.run(cmd + ["--key", key, "--url", URL, "--client", client_name, "--timeout", "5"] + list(args),
+    pk = ["--pubkey", PUBKEY[0]] if PUBKEY and os.path.exists(PUBKEY[0]) else []
+    r = subprocess.run(cmd + ["--key", key, "--url", URL, "--client", client_name, "--timeout", "5"] + pk + list(args),
                        capture_output=True, text=True)
     return r.returncode, (r.stdout + r.stderr).strip()
 
@@ -614,7 +618,10 @@ def mode_wire_open(d):
 
 
 def with_signing(d, cfg, name="signed.yaml"):
-    """cfg with an output key pair of its own (contactd-keygen) in lcm:."""
+    """cfg with an output key pair of its own (contactd-keygen) in lcm:
+    (the bed's configuration has one already)."""
+    if "sign_key:" in open(cfg).read():
+        return cfg, dh.bed_public_key(d)
     key = os.path.join(d, "out.key")
     if not os.path.exists(key):
         subprocess.run([BIN + "/contactd-keygen", key], check=True, capture_output=True)
@@ -825,6 +832,7 @@ def main():
         sys.exit(__doc__)
     sys.path.insert(0, "tools/examples")
     with tempfile.TemporaryDirectory(prefix="cdd-sec-") as d:
+        PUBKEY.append(dh.bed_public_key(d))
         fn(d)
     if FAILS:
         print("%d check(s) failed" % len(FAILS))

@@ -57,8 +57,12 @@ if [ -f "$cmds" ]; then
   cell=1
   key=$PWD/$out/cell.key
   (umask 077; od -An -tx1 -N32 /dev/urandom | tr -d ' \n' > "$key")
+  # Signed outputs too: the cell controller believes only what contactd signed.
+  build/bin/contactd-keygen --force "$out/out.key" >/dev/null
   sed -e "s|^  urdf: rig.urdf|  urdf: $PWD/config/rig.urdf|" -e "s|^dbc: rig.dbc|dbc: $PWD/config/rig.dbc|" \
-      -e "s|^  enabled: false|  enabled: true\n  key_file: $key|" "$config" > "$out/rig-cell.yaml"
+      -e "s|^  enabled: false|  enabled: true\n  key_file: $key|" \
+      -e "s|^  network: false|  network: false\n  sign_key: $out/out.key\n  public_key: $out/out.key.pub|" \
+      "$config" > "$out/rig-cell.yaml"
   config=$out/rig-cell.yaml
   echo "demo: $cmds: commands on (a key of this run's own), the example supervisor as the cell controller"
   [ "${CONTACTD_CANENV:-}" = uml ] &&

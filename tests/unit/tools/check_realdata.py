@@ -82,7 +82,9 @@ check({"RETRACT", "STOP"} <= kinds, f"the data exercises the rule (decisions {so
 # The log is played at a quarter of real time by lcm-logplayer, whose gaps are
 # not the daemon's: the heartbeat timeout is taken out of this policy check
 # (check_supervisor.py tests it).
-sup_args = ["--url", url, "--channel", "CONTACTD_CONTACTS", "--json", "--every", "--rule", "ee_ft=8,12",
+# A recorded log played back: its messages are old (and unsigned offline),
+# so the supervisors take them unchecked (--unsigned; never on a cell).
+sup_args = ["--unsigned", "--url", url, "--channel", "CONTACTD_CONTACTS", "--json", "--every", "--rule", "ee_ft=8,12",
             "--heartbeat-ms", "60000"]
 # stdout to files: a full pipe would stall a supervisor and drop what it has not read
 sup_out = {n: open(os.path.join(tmp, n + ".out"), "w+") for n in ("C", "Python")}
@@ -92,6 +94,8 @@ procs = {"C": subprocess.Popen(["build/bin/contactd-supervisor-example"] + sup_a
                                     stderr=subprocess.PIPE, text=True)}
 for name, p in procs.items():
     line = p.stderr.readline()
+    while line and not line.startswith("ready"):   # (--unsigned says what it means first)
+        line = p.stderr.readline()
     check(line.startswith("ready"), f"{name} supervisor ready ({line.strip()!r})")
 mon = subprocess.Popen(["build/bin/contactd-monitor", "--url", url, "--json", "--interval", "0.1"],
                        stdout=subprocess.PIPE, stderr=subprocess.DEVNULL, text=True)
