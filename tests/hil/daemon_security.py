@@ -750,15 +750,34 @@ def mode_spoof(d):
             q = subprocess.Popen(cmd + ["--url", URL, "--pubkey", pub, "--key", key, "--client", "cell-%s-%d" % (name, run),
                                         "--json", "--heartbeat-ms", "5000"],
                                  stdin=subprocess.PIPE, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
-            q.stderr.readline()
+            while not q.stderr.readline().startswith("ready"):
+                pass
             q.stdin.write("grasp part_2kg\n")
             q.stdin.flush()
-            end = time.monotonic() + 5
+            # Until the supervisor has decided on the answer (8 s at most),
+            # the forger answering every command at once meanwhile.
+            import select as sel
+            rows, buf, end = [], "", time.monotonic() + 8
             while time.monotonic() < end:
-                forge.handle_timeout(20)
+                r, _, _ = sel.select([q.stdout.fileno(), forge.sock], [], [], 0.05)
+                if forge.sock in r:
+                    forge.handle()
+                if q.stdout.fileno() in r:
+                    chunk = os.read(q.stdout.fileno(), 65536).decode()
+                    if not chunk:
+                        break
+                    buf += chunk
+                    *done, buf = buf.split("\n")
+                    for line in done:
+                        try:
+                            rows.append(json.loads(line))
+                        except ValueError:
+                            pass
+                if any("payload" in x for x in rows) and any("set_payload refused" in x.get("reason", "")
+                                                             for x in rows):
+                    break
             q.terminate()
-            out, _ = q.communicate(timeout=10)
-            rows = [json.loads(x) for x in out.splitlines() if x.strip()]
+            q.communicate(timeout=10)
             acks = [r for r in rows if "payload" in r]
             stops = [r for r in rows if r.get("decision") == "STOP" and "set_payload refused" in r.get("reason", "")]
             believed += any(r["success"] for r in acks)
