@@ -62,6 +62,7 @@
 #include <vector>
 
 #include "core/contactd_core.h"
+#include "core/regular_file.h"
 #include "lcmtypes/contactd_residual_t.h"
 #include "lcmtypes/contactd_status_t.h"
 
@@ -139,6 +140,12 @@ class Reader {
   public:
     Reader(const std::string &path, const cd_model *m) : path_(path), m_(m)
     {
+        // Only a regular file within its cap (a FIFO would hang the open).
+        char why[512];
+        FILE *chk = cd_open_regular(path.c_str(), CD_CAP_LOG, "the LCM log", why, sizeof why);
+        if (!chk)
+            fail(why);
+        fclose(chk);
         log_ = lcm_eventlog_create(path.c_str(), "r");
         if (!log_)
             fail(path + ": cannot open as an LCM log: " + strerror(errno));
@@ -558,9 +565,10 @@ struct TrueContact {
 
 std::vector<TrueContact> read_truth(const std::string &path)
 {
-    FILE *f = fopen(path.c_str(), "r");
+    char why[512];
+    FILE *f = cd_open_regular(path.c_str(), CD_CAP_LOG, "the truth file", why, sizeof why);
     if (!f)
-        fail(path + ": cannot open: " + strerror(errno));
+        fail(why);
     std::map<std::string, TrueContact> by;
     std::vector<std::string> order;
     char *line = nullptr;
