@@ -38,6 +38,10 @@ def configure(d):
         f.write(KEY + "\n")
     os.chmod(key, 0o600)
     text = open(path).read().replace("  enabled: false\n", "  enabled: true\n  key_file: cmd.key\n")
+    # This test is about payloads, not staleness (t_daemon_faults.sh is):
+    # a loaded bed stalls the replayer and the loop for over the bed's 250 ms
+    # sample-age limit, and a FAULT then would leave no residual to judge.
+    text = text.replace("max_age_us: 250000", "max_age_us: 1000000")
     with open(path, "w") as f:
         f.write(text)
     return path, key

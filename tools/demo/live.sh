@@ -31,17 +31,18 @@ stop_within() {
 # processing (softirqs), the replayer and the LCM tools, and nothing would move;
 # its wake-ups also come with millisecond jitter, so the rig's 375 us sample-age
 # limit would call healthy buses stale. There the daemon runs the same
-# configuration with the settings the HIL tests use in that kernel (rt.priority 0,
-# sample ages up to 250 ms, residuals every 8th tick), and says so; on a host with
-# vcan it runs config/rig.yaml as is.
+# configuration with settings for that kernel (rt.priority 0, sample ages up to
+# 1 s, the most it may be: a loaded host stalls the kernel, replayer and loop for
+# hundreds of ms, and the demo is about contacts, not staleness; residuals every 8th tick), and says
+# so; on a host with vcan it runs config/rig.yaml as is.
 config=config/rig.yaml
 if [ "${CONTACTD_CANENV:-}" = uml ]; then
   config=$out/rig-live.yaml
   sed -e "s|^  urdf: rig.urdf|  urdf: $PWD/config/rig.urdf|" -e "s|^dbc: rig.dbc|dbc: $PWD/config/rig.dbc|" \
       -e '/^rt:/,/^[a-z]/s/^  priority: *[0-9]*/  priority: 0/' \
-      -e 's/max_age_us: 375/max_age_us: 250000/' -e 's/residual_decimation: 1 /residual_decimation: 8 /' \
+      -e 's/max_age_us: 375/max_age_us: 1000000/' -e 's/residual_decimation: 1 /residual_decimation: 8 /' \
       config/rig.yaml > "$config"
-  echo "demo: user-mode kernel: contactd runs with rt.priority 0 (no SCHED_FIFO), sample ages up to 250 ms"
+  echo "demo: user-mode kernel: contactd runs with rt.priority 0 (no SCHED_FIFO), sample ages up to 1 s"
   echo "      and residuals every 8th tick, from $config (the host's timing does not hold in that kernel)"
   build/bin/contactd --config "$config" --check > /dev/null 2> "$out/check.err" ||
     { echo "demo: $config is not valid:"; cat "$out/check.err"; exit 1; }
