@@ -2,7 +2,7 @@
  * fragment sequences, reception of what liblcm itself sends (an independent
  * sender: short messages, the largest short one, fragmented ones up to the
  * cap) in a private network namespace, the Python module against the C one
- * on the same datagrams, and a short run of the fuzzer. */
+ * on the same datagrams (the fuzzer's smoke run is tests/unit/daemon/test_fuzz.c's). */
 #include <check.h>
 #include <errno.h>
 #include <limits.h>
@@ -328,18 +328,8 @@ START_TEST(t_python_agrees)
 }
 END_TEST
 
-START_TEST(t_fuzz_smoke)
-{
-	char cmd[PATH_MAX * 2];
-	snprintf(cmd, sizeof cmd,
-		 "d=$(mktemp -d) && '%s/fuzz_wire' -runs=30000 -seed=1 -artifact_prefix=\"$d/\" \"$d\" "
-		 "tests/fuzz/corpus/fuzz_wire >\"$d.log\" 2>&1; rc=$?; [ $rc -eq 0 ] || tail -20 \"$d.log\"; "
-		 "rm -rf \"$d\" \"$d.log\"; exit $rc", bindir());
-	ck_assert_int_eq(system(cmd), 0);
-}
-END_TEST
 
-int main(void)
+Suite *suite_wire(void)
 {
 	Suite *s = suite_create("wire");
 	TCase *tc = tcase_create("reassembly");
@@ -354,12 +344,7 @@ int main(void)
 	suite_add_tcase(s, tn);
 	TCase *tx = tcase_create("external");
 	tcase_add_test(tx, t_python_agrees);
-	tcase_add_test(tx, t_fuzz_smoke);
 	tcase_set_timeout(tx, 300);
 	suite_add_tcase(s, tx);
-	SRunner *sr = srunner_create(s);
-	srunner_run_all(sr, CK_NORMAL);
-	int failed = srunner_ntests_failed(sr);
-	srunner_free(sr);
-	return failed ? EXIT_FAILURE : EXIT_SUCCESS;
+	return s;
 }

@@ -14,13 +14,18 @@
 #include "tests/common/rig_devset.h"
 #include "suites.h"
 
+#include "tests/common/alloc_hooks.h"
+
+static volatile int counting;
+static volatile long n_alloc;
+
+#ifdef CD_TEST_SANITIZED
+CD_TEST_ALLOC_HOOKS(if (counting) n_alloc++, (void)0)
+#else
 extern void *__libc_malloc(size_t);
 extern void *__libc_calloc(size_t, size_t);
 extern void *__libc_realloc(void *, size_t);
 extern void *__libc_memalign(size_t, size_t);
-
-static volatile int counting;
-static volatile long n_alloc;
 
 void *malloc(size_t n)
 {
@@ -40,7 +45,7 @@ void *realloc(void *p, size_t n)
 		n_alloc++;
 	return __libc_realloc(p, n);
 }
-
+#endif
 
 START_TEST(rt_path_allocates_nothing)
 {
@@ -95,7 +100,7 @@ START_TEST(rt_path_allocates_nothing)
 	free(p);
 	ck_assert_int_eq(n_alloc, 1);
 	cd_dev_stats ds_st;
-	cd_devset_dev_stats(ds, 'f', 0, &ds_st);
+	cd_devset_dev_stats(ds, CD_DEV_FT, 0, &ds_st);
 	ck_assert_uint_eq(ds_st.samples, 200);
 	ck_assert_uint_eq(ds_st.seq_gaps, 0);
 	cd_devset_free(ds);
@@ -105,7 +110,7 @@ END_TEST
 
 START_TEST(bus_drain_send_allocate_nothing)
 {
-	/* socketpair stand-in for the CAN_RAW socket (see t_bus.c) */
+	/* socketpair stand-in for the CAN_RAW socket (see test_bus.c) */
 	int sp[2];
 	ck_assert_int_eq(socketpair(AF_UNIX, SOCK_DGRAM | SOCK_NONBLOCK, 0, sp), 0);
 	int one = 1;
