@@ -1,7 +1,8 @@
-/* A short run of each fuzz target of issue 12 on its seed corpus (`make fuzz`
+/* A short run of each fuzz target of the daemon's inputs on its seed corpus (`make fuzz`
  * runs them for real): the LCM decode of every project type, the
  * configuration reader, the candump loader of --replay, URDF content through
- * the model loader. A crash, a leak or a failed invariant fails the test. */
+ * the model loader, the LCM reassembly on datagram sequences. A crash, a
+ * leak or a failed invariant fails the test. */
 #include <limits.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -21,6 +22,7 @@ static const struct {
 	{ "fuzz_lcm_event_t", "build/fuzz/fuzz_lcm_event_t", 20000 },
 	{ "fuzz_lcm_residual_t", "build/fuzz/fuzz_lcm_residual_t", 20000 },
 	{ "fuzz_lcm_status_t", "build/fuzz/fuzz_lcm_status_t", 20000 },
+	{ "fuzz_wire", "tests/fuzz/corpus/fuzz_wire", 20000 },
 	{ "fuzz_candump_load", "tests/fuzz/corpus/fuzz_candump_load", 5000 },
 	{ "fuzz_config", "tests/fuzz/corpus/fuzz_config", 300 },
 	{ "fuzz_urdf", "tests/fuzz/corpus/fuzz_urdf", 100 },
@@ -66,6 +68,7 @@ Suite *suite_fuzz(void)
 {
 	Suite *s = suite_create("fuzz");
 	TCase *tc = tcase_create("fuzz");
+	tcase_set_tags(tc, "fuzz"); /* not in the sanitizer builds (no fuzzers beside the runner) */
 	tcase_add_loop_test(tc, t_fuzz_smoke, 0, (int)(sizeof targets / sizeof targets[0]));
 	tcase_set_timeout(tc, 180);
 	suite_add_tcase(s, tc);
