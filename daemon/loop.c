@@ -338,9 +338,29 @@ int cdd_loop_load_log(cdd_loop *L, const char *path, char *err, size_t errlen)
 
 /* ---- the tick ----------------------------------------------------------- */
 
+/* Whether a frame's message is one its bus carries (buses[].messages). A
+ * live socket's kernel filter already keeps others out; a log has none, so
+ * a device's frames recorded (or forged) on another bus would be taken for
+ * that device's. */
+static bool on_its_bus(const cdd_loop *L, int b, const cd_frame *f)
+{
+	const cd_bus_config *c = &L->bus[b].cfg;
+	if (c->accept_all)
+		return true;
+	bool ext = (f->flags & CD_FRAME_EFF) != 0;
+	for (int k = 0; k < c->n_ids; k++)
+		if (c->ids[k] == f->id && c->ids_ext[k] == ext)
+			return true;
+	return false;
+}
+
 static void feed(cdd_loop *L, int b, const cd_frame *f, int n)
 {
 	for (int i = 0; i < n; i++) {
+		if (!on_its_bus(L, b, &f[i])) {
+			L->bc[b].wrong++;
+			continue;
+		}
 		int r = cd_devset_feed(L->ds, &f[i]);
 		L->bc[b].frames++;
 		if (r < 0)
@@ -362,6 +382,7 @@ static void drain(cdd_loop *L, int64_t age_ns)
 				feed(L, b, L->fbuf, n);
 			L->bc[b].drops = bus->stats.rx_drops;
 			L->bc[b].errors = bus->stats.err_frames + bus->stats.rx_bad;
+			L->bc[b].refuted = bus->stats.err_bus_off_refuted;
 			L->bc[b].state = (int8_t)bus->stats.state;
 		}
 		return;

@@ -42,6 +42,8 @@ typedef struct {
 	uint64_t drops;         /* kernel queue overflows */
 	uint64_t errors;        /* error frames + read errors */
 	uint64_t bad;           /* frames the devices refused (length, kind) */
+	uint64_t wrong;         /* frames of a message this bus does not carry (refused) */
+	uint64_t refuted;       /* bus-off reports the bus's own traffic contradicted */
 	int8_t state;           /* cd_bus_state, or -1 offline */
 } cdd_bus_counters;
 

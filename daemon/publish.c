@@ -383,6 +383,7 @@ void cdd_pub_status(cdd_pub *P, int64_t t_ns, cdd_status_kind kind)
 	memset(&m, 0, sizeof m);
 	char *bn[CDD_MAX_BUSES], *bs[CDD_MAX_BUSES], *sn[CD_MAX_SENSORS], *src[CD_MAX_SENSORS];
 	int64_t bf[CDD_MAX_BUSES], bd[CDD_MAX_BUSES], be[CDD_MAX_BUSES], bb[CDD_MAX_BUSES];
+	int64_t bw[CDD_MAX_BUSES], bx[CDD_MAX_BUSES];
 	double bl[CDD_MAX_BUSES];
 	int8_t stale[CD_MAX_SENSORS];
 	int64_t age[CD_MAX_SENSORS], sg[CD_MAX_SENSORS], sr[CD_MAX_SENSORS];
@@ -397,6 +398,8 @@ void cdd_pub_status(cdd_pub *P, int64_t t_ns, cdd_status_kind kind)
 		bd[b] = (int64_t)r->bus[b].drops;
 		be[b] = (int64_t)r->bus[b].errors;
 		bb[b] = (int64_t)r->bus[b].bad;
+		bw[b] = (int64_t)r->bus[b].wrong;
+		bx[b] = (int64_t)r->bus[b].refuted;
 		bl[b] = 100.0 * L->bus_load[b];
 	}
 	for (int s = 0; s < ns; s++) {
@@ -458,6 +461,8 @@ void cdd_pub_status(cdd_pub *P, int64_t t_ns, cdd_status_kind kind)
 	m.bus_drops = bd;
 	m.bus_errors = be;
 	m.bus_bad_frames = bb;
+	m.bus_wrong_frames = bw;
+	m.bus_off_refuted = bx;
 	m.bus_load_pct = bl;
 	m.nsensors = ns;
 	m.sensor_names = sn;
@@ -555,6 +560,10 @@ void cdd_pub_status(cdd_pub *P, int64_t t_ns, cdd_status_kind kind)
 		cdd_jw_i64(&w, be[b]);
 		cdd_jw_lit(&w, ",\"bad\":");
 		cdd_jw_i64(&w, bb[b]);
+		cdd_jw_lit(&w, ",\"wrong_bus\":");
+		cdd_jw_i64(&w, bw[b]);
+		cdd_jw_lit(&w, ",\"bus_off_refuted\":");
+		cdd_jw_i64(&w, bx[b]);
 		cdd_jw_lit(&w, ",\"load_pct\":");
 		cdd_jw_num(&w, round(bl[b] * 100) / 100);
 		cdd_jw_lit(&w, "}");

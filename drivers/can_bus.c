@@ -394,6 +394,12 @@ int cd_bus_drain(cd_bus *b, cd_frame *out, int max)
 				handle_error_frame(b, (const struct can_frame *)cf);
 				continue;
 			}
+			/* A data frame after a bus-off report, with no restart between:
+			 * the report was not the controller's. Not believed. */
+			if (b->stats.state == CD_BUS_OFF) {
+				b->stats.err_bus_off_refuted++;
+				b->stats.state = CD_BUS_ERROR_ACTIVE;
+			}
 			cd_frame *f = &out[n++];
 			if (b->cfg.mono_stamps) {
 				uint64_t fut = b->clock.future;

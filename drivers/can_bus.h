@@ -113,6 +113,9 @@ typedef struct cd_bus_stats {
 	uint64_t err_passive;     /* error-passive reports */
 	uint64_t err_warning;     /* error-warning reports */
 	uint64_t err_restarted;   /* controller restarts */
+	uint64_t err_bus_off_refuted; /* bus-off reports a data frame after them contradicted
+	                             (a bus-off controller receives nothing: the report
+	                             was forged, e.g. written to the socket by a process) */
 	uint64_t err_protocol;    /* protocol violation reports */
 	uint64_t err_lost_arb;    /* lost arbitration reports */
 	uint64_t err_ack;         /* no-ACK reports */

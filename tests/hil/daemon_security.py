@@ -30,6 +30,10 @@
                                  200 Hz spoofs nor replays of its own messages; a
                                  forged success ack never beats the daemon's real
                                  refusal of a set_payload (10 runs per supervisor)
+  daemon_security.py busoff      a forged bus-off error frame on a bus whose data keeps
+                                 coming is not believed (the bus stays error-active,
+                                 counted as refuted); the same report with the bus
+                                 silent after it is (negative control)
   daemon_security.py exposure    a group routed elsewhere than loopback refuses the
                                  start (with the fix in the message) unless lcm.network
   daemon_security.py signals     SIGHUP with a broken configuration keeps it running;
@@ -791,6 +795,56 @@ def mode_spoof(d):
     sub.close()
 
 
+def send_error_frame(iface, err_class):
+    """An error frame written to a CAN socket, as any process on the host can."""
+    CAN_ERR_FLAG = 0x20000000
+    s = socket.socket(socket.AF_CAN, socket.SOCK_RAW, socket.CAN_RAW)
+    s.bind((iface,))
+    s.send(struct.pack("=IB3x8s", CAN_ERR_FLAG | err_class, 8, bytes(8)))
+    s.close()
+
+
+def mode_busoff(d):
+    CAN_ERR_BUSOFF = 0x40
+    sub = Sub()
+    cfg = config(d)
+    p = start(d, cfg)
+    check(wait_status(sub), "status from the daemon")
+    sc = dh.scenario("contact_ee", d)
+    rp = subprocess.Popen([BIN + "/contactd-replay", os.path.join(sc, "can.log"), "vcan0=vcan0", "vcan1=vcan1",
+                           "vcan2=vcan2", "vcan3=vcan3", "--quiet"])
+    # Once can0's data flows, a forged bus-off report on it, three times.
+    t = time.monotonic() + 30
+    while time.monotonic() < t:
+        s = sub.latest()
+        if s is not None and s.bus_frames[0] > 500:
+            break
+        time.sleep(0.05)
+    for _ in range(3):
+        send_error_frame("vcan0", CAN_ERR_BUSOFF)
+        time.sleep(0.3)
+    rp.wait()
+    time.sleep(1.0)
+    s = sub.latest()
+    names = list(s.bus_names) if s else []
+    i = names.index("can0") if "can0" in names else 0
+    check(s is not None and s.bus_state[i] == "error-active" and s.bus_off_refuted[i] == 3,
+          "a forged bus-off on can0 while its data flows: not believed (state %s, %s refuted)" %
+          (s.bus_state[i] if s else None, s.bus_off_refuted[i] if s else None))
+    check(s is not None and all(s.bus_off_refuted[k] == 0 for k in range(len(names)) if k != i),
+          "no other bus touched")
+    # Negative control: the same report with nothing after it is believed.
+    send_error_frame("vcan1", CAN_ERR_BUSOFF)
+    time.sleep(1.0)
+    s = sub.latest()
+    j = names.index("can1") if "can1" in names else 1
+    check(s is not None and s.bus_state[j] == "bus-off" and s.bus_off_refuted[j] == 0,
+          "negative control: the same report on a silent can1 is believed (state %s)" %
+          (s.bus_state[j] if s else None))
+    check(stop(p, d) == 0, "exits 0")
+    sub.close()
+
+
 def mode_exposure(d):
     cfg = config(d)
     # The group routed through a CAN interface stands for a LAN one here (the
@@ -844,7 +898,7 @@ def mode_signals(d):
 
 def main():
     mode = sys.argv[1] if len(sys.argv) > 1 else ""
-    fn = {"datagrams": mode_datagrams, "commands": mode_commands, "exposure": mode_exposure, "wire": mode_wire, "spoof": mode_spoof,
+    fn = {"datagrams": mode_datagrams, "commands": mode_commands, "exposure": mode_exposure, "wire": mode_wire, "spoof": mode_spoof, "busoff": mode_busoff,
           "wire-open": mode_wire_open,
           "signals": mode_signals}.get(mode)
     if not fn:
