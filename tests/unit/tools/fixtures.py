@@ -40,6 +40,8 @@ def status(tick):
     m.bus_drops = [0, 1, 2, 3]
     m.bus_errors = [0, 0, 5, 0]
     m.bus_bad_frames = [0, 0, 0, 9]
+    m.bus_wrong_frames = [0, 3, 0, 0]
+    m.bus_off_refuted = [0, 0, 0, 1]
     m.bus_load_pct = [52.5, 52.5, 61.25, 0.1 + 0.2]
     m.nsensors = 3
     m.sensor_names = list(SENSORS)
