@@ -167,7 +167,7 @@ START_TEST(t_model_files_not_regular)
     spit(d + "/rig.urdf", rig_urdf);
     spit(d + "/ok.yaml", yaml);
     rc = load_in_child(d + "/ok.yaml", &msg);
-    ck_assert_msg(rc == CD_OK, "negative control: the rig itself [%d] %s", rc, msg.c_str());
+    ck_assert_msg(rc == 0, "negative control: the rig itself [%d] %s", rc, msg.c_str());
     std::string uf = fifo(d, "fifo.urdf");
     const struct {
         const char *urdf, *want;
