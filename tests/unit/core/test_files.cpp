@@ -41,21 +41,29 @@ int load_in_child(const std::string &yaml, std::string *msg, int seconds = 20)
         cd_model *m = nullptr;
         char err[1024] = "";
         int rc = cd_model_load(yaml.c_str(), &m, err, sizeof err);
-        if (write(fds[1], err, strlen(err) + 1) < 0)
+        // The code goes through the pipe: an exit status keeps 8 bits only.
+        char out[sizeof rc + sizeof err];
+        memcpy(out, &rc, sizeof rc);
+        memcpy(out + sizeof rc, err, strlen(err) + 1);
+        if (write(fds[1], out, sizeof rc + strlen(err) + 1) < 0)
             _exit(99);
-        _exit(rc < 0 ? -rc : rc + 100);
+        _exit(0);
     }
     close(fds[1]);
-    char buf[1024] = "";
-    ssize_t n = read(fds[0], buf, sizeof buf - 1);
+    char buf[4 + 1024] = "";
+    ssize_t n = 0, k;
+    while (n < (ssize_t)sizeof buf - 1 && (k = read(fds[0], buf + n, sizeof buf - 1 - n)) > 0)
+        n += k;
     close(fds[0]);
     int st = 0;
     waitpid(pid, &st, 0);
-    *msg = n > 0 ? std::string(buf) : std::string();
     if (WIFSIGNALED(st))
         return WTERMSIG(st) == SIGALRM ? -1000 : -2000 - WTERMSIG(st);
-    int x = WEXITSTATUS(st);
-    return x >= 100 ? x - 100 : -x;
+    int rc = -3000;
+    if (n >= (ssize_t)sizeof rc)
+        memcpy(&rc, buf, sizeof rc);
+    *msg = n > (ssize_t)sizeof rc ? std::string(buf + sizeof rc) : std::string();
+    return rc;
 }
 
 bool mesh_in_child(const std::string &path, std::string *why, int seconds = 60)

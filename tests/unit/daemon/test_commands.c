@@ -359,16 +359,16 @@ START_TEST(t_thresholds)
 	/* The 12 N push from tick 1000 is below the new level of 30 N. */
 	run_to(2000);
 	ck_assert(!ee_active());
-	/* Back to 5 N: now it shows, and while it lasts the levels stay. */
+	/* The push the tool's levels no longer take is the base segment's
+	 * contact now (its sensor carries every load below it): new levels
+	 * are refused while it lasts, whichever segment they are for. */
+	ck_assert(L.prev_contacts_sig & 1u);
 	send_thresholds(44, "ee_ft", 5.0, 3.0, 0.8, 0.48);
 	run_to(2500);
-	expect_ack(44, 1, "ok");
-	ck_assert(ee_active());
-	send_thresholds(45, "ee_ft", 30.0, 15.0, 5.0, 3.0);
-	run_to(2510);
-	expect_ack(45, 0, "contact active");
-	run_to(3500);
-	ck_assert(ee_active());
+	expect_ack(44, 0, "contact active");
+	ck_assert_int_eq(cd_ws_contact_thresholds(L.ws, 2, t), 0);
+	ck_assert(t[0] == 30.0 && t[3] == 3.0);
+	ck_assert(!ee_active());
 	stop();
 }
 END_TEST
@@ -496,7 +496,7 @@ START_TEST(t_command_freshness)
 	run_to(3500);
 	ck_assert(ee_active());
 	usleep(2000);
-	send_thresholds(2, "ee_ft", 100, 90, 20, 10);
+	send_thresholds(2, "ee_ft", 30, 15, 5, 3);
 	run_to(3510);
 	expect_ack(2, 0, "contact active");
 	ck_assert_int_eq(cd_ws_contact_thresholds(L.ws, 2, t), 0);

@@ -104,6 +104,7 @@ START_TEST(t_crafted_contacts_status)
 	pos = 0;
 	be64((uint64_t)__contactd_contacts_t_get_hash());
 	be64(1), be64(2), be64(3);   /* utime, tick, seq */
+	be64(4);                     /* instance */
 	u8(1);                       /* state */
 	be64(0);                     /* events_seq */
 	be32(0);                     /* nsuppressed */

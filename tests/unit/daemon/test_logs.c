@@ -294,7 +294,14 @@ START_TEST(t_unknown_frames)
 	static cdd_pub P;
 	ck_assert_int_eq(cdd_pub_init(&P, &L, NULL, NULL, NULL), 0);
 	cdd_loop_run_offline(&L, pub_drain, &P);
-	ck_assert_uint_eq(P.last.unknown_frames, 40);
+	/* A bus whose messages are listed takes no other frame: in a log, as
+	 * the kernel's filter would live, an ID it does not carry is refused
+	 * and counted on that bus before any decoding. */
+	uint64_t wrong = 0;
+	for (int b = 0; b < CDD_MAX_BUSES; b++)
+		wrong += P.last.bus[b].wrong;
+	ck_assert_uint_eq(wrong, 40);
+	ck_assert_uint_eq(P.last.unknown_frames, 0);
 	cdd_pub_free(&P);
 	close_loop();
 }
