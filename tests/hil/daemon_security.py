@@ -227,13 +227,17 @@ def mode_datagrams(d):
     check(lcm_sockets(p.pid) == 0, "commands off: the daemon has no socket on the LCM port (%d)" % lcm_sockets(p.pid))
     mon = subprocess.Popen([BIN + "/contactd-monitor", "--url", URL, "--json", "--interval", "0.2"],
                            stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
-    sup = [subprocess.Popen([BIN + "/contactd-supervisor-example", "--url", URL, "--json"],
+    pub = ["--pubkey", dh.bed_public_key(d)]   # the bed's daemon signs its outputs
+    sup = [subprocess.Popen([BIN + "/contactd-supervisor-example", "--url", URL, "--json"] + pub,
                             stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True),
-           subprocess.Popen([dh.sys.executable, "tools/examples/supervisor.py", "--url", URL, "--json"],
+           subprocess.Popen([dh.sys.executable, "tools/examples/supervisor.py", "--url", URL, "--json"] + pub,
                             stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)]
     # Each says when it listens ("listening" / "ready" on stderr).
     for q in [mon] + sup:
-        q.stderr.readline()
+        for _ in range(5):
+            line = q.stderr.readline()
+            if not line or "listening" in line or line.startswith("ready"):
+                break
     time.sleep(0.5)
     before = len(sub.status)
     send_crafted()
@@ -435,8 +439,9 @@ class Programs:
         extra = ["--network"] if net else []
         py = dh.sys.executable
         self.start("contactd-monitor", [BIN + "/contactd-monitor", "--url", URL, "--json", "--interval", "0.2"] + extra)
-        self.start("C supervisor", [BIN + "/contactd-supervisor-example", "--url", URL, "--json", "--every"] + extra)
-        self.start("Python supervisor", [py, "tools/examples/supervisor.py", "--url", URL, "--json", "--every"] + extra)
+        pub = ["--pubkey", dh.bed_public_key(d)]   # the bed's daemon signs its outputs
+        self.start("C supervisor", [BIN + "/contactd-supervisor-example", "--url", URL, "--json", "--every"] + pub + extra)
+        self.start("Python supervisor", [py, "tools/examples/supervisor.py", "--url", URL, "--json", "--every"] + pub + extra)
         self.rec = os.path.join(d, "rec-%s.lcm" % tag)
         self.start("contactd-logger", [BIN + "/contactd-logger", "--url", URL, "--force", self.rec] + extra)
         if view:
@@ -726,6 +731,9 @@ def mode_spoof(d):
         q.wait(timeout=10)
     rx.close()
     # A forged success ack against the daemon's real refusal of a set_payload.
+    # The status of the daemon started now, not of the one killed above (its
+    # command socket is open before its first status).
+    sub.status.clear()
     p = start(d, cfg)
     check(wait_status(sub), "the daemon again (commands on, signing)")
     forge = lcmwire.Receiver(URL)
@@ -758,10 +766,11 @@ def mode_spoof(d):
                 pass
             q.stdin.write("grasp part_2kg\n")
             q.stdin.flush()
-            # Until the supervisor has decided on the answer (8 s at most),
-            # the forger answering every command at once meanwhile.
+            # Until the supervisor has decided on the answer, the forger
+            # answering every command at once meanwhile. The bound only ends
+            # a hung run: a loaded bed has taken more than 8 s to answer.
             import select as sel
-            rows, buf, end = [], "", time.monotonic() + 8
+            rows, buf, end = [], "", time.monotonic() + 60
             while time.monotonic() < end:
                 r, _, _ = sel.select([q.stdout.fileno(), forge.sock], [], [], 0.05)
                 if forge.sock in r:
@@ -785,7 +794,15 @@ def mode_spoof(d):
             acks = [r for r in rows if "payload" in r]
             stops = [r for r in rows if r.get("decision") == "STOP" and "set_payload refused" in r.get("reason", "")]
             believed += any(r["success"] for r in acks)
-            refused += bool(acks and not acks[0]["success"] and stops)
+            ok = bool(acks and not acks[0]["success"] and stops)
+            refused += ok
+            if not ok:
+                st = sub.latest()
+                print("%s supervisor, run %d: acks %s, stops %s, last rows %s; the daemon: %s" %
+                      (name, run, acks, stops, rows[-4:], st and (st.state_name, st.commands_received,
+                                                                 st.commands_rejected, st.last_accepted,
+                                                                 st.last_refused, st.commands_rate_limited,
+                                                                 st.commands_replayed)))
         check(believed == 0 and refused == runs,
               "%s supervisor: the forged success ack beat the real refusal in %d of %d runs; the refusal stopped "
               "the cell in %d" % (name, believed, runs, refused))

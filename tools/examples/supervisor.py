@@ -204,6 +204,14 @@ def main():
             key = read_key(a.key)
         except (OSError, ValueError) as e:
             sys.exit(f"supervisor.py: --key: {e}")
+    rules = dict(DEFAULT_RULES)
+    try:
+        for r in a.rule:
+            seg, lim = parse_rule(r)
+            rules[seg] = lim
+    except ValueError as e:
+        sys.exit(f"supervisor.py: --rule: {e}")
+
     for name, v in (("--max-skew-ms", a.max_skew_ms), ("--distrust-ms", a.distrust_ms)):
         if not (0 < v <= 600000):
             sys.exit(f"supervisor.py: {name}: expected 0 < MS <= 600000, got {v}")
@@ -222,14 +230,6 @@ def main():
     fresh = lcmwire.Fresh(int(a.max_skew_ms * 1000))
     url = a.url or url
     channel = a.channel or channel
-    rules = dict(DEFAULT_RULES)
-    try:
-        for r in a.rule:
-            seg, lim = parse_rule(r)
-            rules[seg] = lim
-    except ValueError as e:
-        sys.exit(f"supervisor.py: --rule: {e}")
-
     try:
         lc = lcmwire.Receiver(url, local_only=not (a.network or network))
         tx = lcmwire.Sender(url) if a.key else None

@@ -338,6 +338,16 @@ static void jbarr(FILE *out, int *first, const char *k, const int8_t *x, int n)
 	fputc(']', out);
 }
 
+/* Bytes (a signature) as one lowercase hex string. */
+static void jhex(FILE *out, int *first, const char *k, const uint8_t *x, int n)
+{
+	jkey(out, first, k);
+	fputc('"', out);
+	for (int i = 0; i < n; i++)
+		fprintf(out, "%02x", x[i]);
+	fputc('"', out);
+}
+
 static void jsarr(FILE *out, int *first, const char *k, char *const *x, int n)
 {
 	jkey(out, first, k);
@@ -403,6 +413,8 @@ static void json_status(FILE *out, const contactd_status_t *s)
 	jiarr(out, &f, "bus_drops", s->bus_drops, s->nbuses);
 	jiarr(out, &f, "bus_errors", s->bus_errors, s->nbuses);
 	jiarr(out, &f, "bus_bad_frames", s->bus_bad_frames, s->nbuses);
+	jiarr(out, &f, "bus_wrong_frames", s->bus_wrong_frames, s->nbuses);
+	jiarr(out, &f, "bus_off_refuted", s->bus_off_refuted, s->nbuses);
 	jdarr(out, &f, "bus_load_pct", s->bus_load_pct, s->nbuses);
 	ji(out, &f, "nsensors", s->nsensors);
 	jsarr(out, &f, "sensor_names", s->sensor_names, s->nsensors);
@@ -447,6 +459,8 @@ static void json_status(FILE *out, const contactd_status_t *s)
 	jdarr(out, &f, "payload_inertia", s->payload_inertia, 6);
 	ji(out, &f, "payload_changes", s->payload_changes);
 	ji(out, &f, "payload_tick", s->payload_tick);
+	ji(out, &f, "nsig", s->nsig);
+	jhex(out, &f, "sig", s->sig, s->nsig);
 	fputc('}', out);
 }
 
@@ -482,6 +496,7 @@ static void json_contacts(FILE *out, const contactd_contacts_t *c)
 	ji(out, &f, "utime", c->utime);
 	ji(out, &f, "tick", c->tick);
 	ji(out, &f, "seq", c->seq);
+	ji(out, &f, "instance", c->instance);
 	ji(out, &f, "state", c->state);
 	ji(out, &f, "events_seq", c->events_seq);
 	ji(out, &f, "nsuppressed", c->nsuppressed);
@@ -525,6 +540,8 @@ static void json_contacts(FILE *out, const contactd_contacts_t *c)
 		fputc('}', out);
 	}
 	fputc(']', out);
+	ji(out, &f, "nsig", c->nsig);
+	jhex(out, &f, "sig", c->sig, c->nsig);
 	fputc('}', out);
 }
 

@@ -165,6 +165,9 @@ def compare(msg, js, path=""):
                 return
             for i, (a, b) in enumerate(zip(w, g)):
                 walk(a, b, f"{p}[{i}]")
+        elif isinstance(w, (bytes, bytearray)):
+            if g != bytes(w).hex():
+                diffs.append(f"{p}: expected {bytes(w).hex()!r}, got {g!r}")
         elif isinstance(w, bool) or isinstance(g, bool):
             if bool(w) != g or not isinstance(g, bool):
                 diffs.append(f"{p}: expected {bool(w)!r}, got {g!r}")
