@@ -219,8 +219,10 @@ JAVADIR       ?= $(PREFIX)/share/java
 # The version is debian/changelog's first entry (the Java types' jar carries it).
 VERSION       := $(shell sed -n '1s/^[^(]*(\([^)]*\)).*/\1/p' debian/changelog)
 
-.PHONY: install
-install: $(INSTALL_BINS) $(LCM_JAR) $(LCM_STAMP)
+# What make install ships, built (the Debian package's build step).
+.PHONY: install install-built
+install-built: $(INSTALL_BINS) $(LCM_JAR) $(LCM_STAMP)
+install: install-built
 	install -d $(DESTDIR)$(PREFIX)/bin $(DESTDIR)$(SYSTEMDUNITDIR) $(DESTDIR)$(SYSUSERSDIR) \
 	           $(DESTDIR)$(PREFIX)/share/contactd $(DESTDIR)$(PREFIX)/share/doc/contactd/docs \
 	           $(DESTDIR)$(PYTHONDIR)/contactd $(DESTDIR)$(JAVADIR) $(DESTDIR)/etc/contactd

@@ -1,5 +1,6 @@
 /* Authentication of commands: see cmdauth.h. */
 #include "daemon/cmdauth.h"
+#include "wire/sign.h"
 
 #include <errno.h>
 #include <fcntl.h>
@@ -10,89 +11,10 @@
 #include <unistd.h>
 #include <sodium.h>
 
-static int hexval(int c)
-{
-	if (c >= '0' && c <= '9')
-		return c - '0';
-	if (c >= 'a' && c <= 'f')
-		return c - 'a' + 10;
-	if (c >= 'A' && c <= 'F')
-		return c - 'A' + 10;
-	return -1;
-}
-
 int cdd_key_load(const char *path, cdd_key *k, char *err, size_t errlen)
 {
 	memset(k, 0, sizeof *k);
-	int fd = open(path, O_RDONLY | O_CLOEXEC | O_NOFOLLOW);
-	if (fd < 0) {
-		int e = errno;
-		snprintf(err, errlen, "%s: cannot open the command key: %s", path, strerror(e));
-		return e == ENOENT ? -ENOENT : -EACCES;
-	}
-	struct stat st;
-	int rc = 0;
-	char text[4 * CDD_KEY_MAX + 2];
-	ssize_t n = 0;
-	if (fstat(fd, &st) != 0 || !S_ISREG(st.st_mode)) {
-		snprintf(err, errlen, "%s: expected a regular file for the command key", path);
-		rc = -EINVAL;
-		goto out;
-	}
-	/* A key others can read is a key others have. */
-	if (st.st_mode & (S_IRWXG | S_IRWXO)) {
-		snprintf(err, errlen, "%s: expected a key readable by its owner only (mode 0600 or 0400), got mode %04o; "
-			 "chmod 600 it", path, (unsigned)(st.st_mode & 07777));
-		rc = -EPERM;
-		goto out;
-	}
-	if (st.st_uid != geteuid()) {
-		snprintf(err, errlen, "%s: expected a key owned by the user contactd runs as (uid %u), got uid %u", path,
-			 (unsigned)geteuid(), (unsigned)st.st_uid);
-		rc = -EPERM;
-		goto out;
-	}
-	n = read(fd, text, sizeof text - 1);
-	if (n < 0) {
-		snprintf(err, errlen, "%s: cannot read the command key: %s", path, strerror(errno));
-		rc = -EACCES;
-		goto out;
-	}
-	text[n] = 0;
-	size_t digits = 0;
-	int hi = -1;
-	for (ssize_t i = 0; i < n; i++) {
-		int c = (unsigned char)text[i];
-		if (c == ' ' || c == '\t' || c == '\n' || c == '\r')
-			continue;
-		int v = hexval(c);
-		if (v < 0 || digits / 2 >= CDD_KEY_MAX) {
-			snprintf(err, errlen, "%s: expected %d..%d hexadecimal digits, got %s", path, 2 * CDD_KEY_MIN,
-				 2 * CDD_KEY_MAX, v < 0 ? "another character" : "more");
-			rc = -EINVAL;
-			goto out;
-		}
-		if (hi < 0) {
-			hi = v;
-		} else {
-			k->key[digits / 2] = (unsigned char)(hi << 4 | v);
-			hi = -1;
-		}
-		digits++;
-	}
-	if (n == (ssize_t)sizeof text - 1 || hi >= 0 || digits / 2 < CDD_KEY_MIN) {
-		snprintf(err, errlen, "%s: expected %d..%d hexadecimal digits (an even number), got %zu", path,
-			 2 * CDD_KEY_MIN, 2 * CDD_KEY_MAX, digits);
-		rc = -EINVAL;
-		goto out;
-	}
-	k->len = digits / 2;
-out:
-	sodium_memzero(text, sizeof text);
-	close(fd);
-	if (rc)
-		sodium_memzero(k, sizeof *k);
-	return rc;
+	return cdw_keyfile_read(path, "the command key", true, k->key, CDD_KEY_MIN, CDD_KEY_MAX, &k->len, err, errlen);
 }
 
 int cdd_cmd_mac(const cdd_key *k, const contactd_command_t *m, unsigned char mac[CDD_MAC_BYTES])
@@ -152,10 +74,25 @@ int cdd_auth_check(cdd_auth *a, const contactd_command_t *m, int64_t now_real_ns
 	for (c = 0; c < a->nclients; c++)
 		if (!strcmp(a->client[c].name, m->client))
 			break;
-	if (c < a->nclients && m->seq <= a->client[c].seq)
-		return CDD_AUTH_REPLAY;
+	if (c < a->nclients) {
+		const cdd_auth_client *k = &a->client[c];
+		if (m->utime == k->utime && m->seq == k->seq && !sodium_memcmp(m->mac, k->mac, CDD_MAC_BYTES))
+			return CDD_AUTH_DUPLICATE;
+		if (m->utime < k->utime || (m->utime == k->utime && m->seq <= k->seq))
+			return CDD_AUTH_REPLAY;
+	}
 	if (c == a->nclients && a->nclients == CDD_AUTH_MAX_CLIENTS)
 		return CDD_AUTH_CLIENTS;
+	/* An authentic, fresh command uses up its place in the order whatever
+	 * happens to it next (rate limit, bad target, robot moving): the same
+	 * bytes cannot be accepted later. */
+	if (c == a->nclients) {
+		memcpy(a->client[c].name, m->client, cl + 1);
+		a->nclients++;
+	}
+	a->client[c].utime = m->utime;
+	a->client[c].seq = m->seq;
+	memcpy(a->client[c].mac, m->mac, CDD_MAC_BYTES);
 	/* Refill, then take a token. */
 	if (a->refill_ns == INT64_MIN)
 		a->refill_ns = now_mono_ns;
@@ -169,13 +106,6 @@ int cdd_auth_check(cdd_auth *a, const contactd_command_t *m, int64_t now_real_ns
 	if (a->tokens < 1.0)
 		return CDD_AUTH_RATE;
 	a->tokens -= 1.0;
-	/* An authentic, fresh command uses up its seq even if it is refused
-	 * later (bad target, robot moving): it cannot be sent again. */
-	if (c == a->nclients) {
-		memcpy(a->client[c].name, m->client, cl + 1);
-		a->nclients++;
-	}
-	a->client[c].seq = m->seq;
 	return CDD_AUTH_OK;
 }
 
@@ -189,7 +119,8 @@ const char *cdd_auth_reason(int r)
 	case CDD_AUTH_STALE: return "refused: too old (utime outside commands.max_skew_ms)";
 	case CDD_AUTH_FUTURE: return "refused: utime in the future (outside commands.max_skew_ms)";
 	case CDD_AUTH_BEFORE_START: return "refused: signed before the daemon started";
-	case CDD_AUTH_REPLAY: return "refused: seq not above the client's last accepted one (replay?)";
+	case CDD_AUTH_REPLAY: return "refused: not after the client's last command (utime, seq): a replay?";
+	case CDD_AUTH_DUPLICATE: return "refused: a duplicate of the client's last command (already answered)";
 	case CDD_AUTH_CLIENTS: return "refused: too many clients";
 	case CDD_AUTH_RATE: return "refused: rate limit (commands.rate_hz)";
 	default: return "refused";

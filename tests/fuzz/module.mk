@@ -33,7 +33,8 @@ $(FUZZ_OBJ)/daemon/%.c.o: FUZZ_FLAGS += $(call pkgcflags,yaml-0.1)
 # LCM 1.3.1's inline decoders memcpy zero bytes to the NULL that lcm_malloc(0)
 # returns for an empty array: undefined in the letter of C, harmless in glibc,
 # and not ours to change; that one check is off so the fuzzers reach the rest.
-FUZZ_LCM_OBJS := $(call fuzz_objs,lcm_types/lcm_check.c) $(patsubst $(GEN)/%.c,$(FUZZ_OBJ)/gen/%.c.o,$(LCM_C_SRCS))
+FUZZ_LCM_OBJS := $(call fuzz_objs,lcm_types/lcm_check.c) $(patsubst $(GEN)/%.c,$(FUZZ_OBJ)/gen/%.c.o,$(LCM_C_SRCS)) \
+                 $(call fuzz_objs,wire/url.c wire/reasm.c wire/rx.c)
 FUZZ_LCM_FLAGS := -fno-sanitize=nonnull-attribute $(call pkgcflags,lcm)
 $(FUZZ_LCM_OBJS): FUZZ_FLAGS += $(FUZZ_LCM_FLAGS)
 $(FUZZ_OBJ)/tests/fuzz/fuzz_lcm_%.c.o: FUZZ_FLAGS += $(FUZZ_LCM_FLAGS)
@@ -50,7 +51,10 @@ FUZZ_LCM := $(patsubst %,$(BIN)/fuzz_lcm_%,$(LCM_NAMES))
 $(foreach f,$(FUZZ_LCM),$(eval $(f): $(FUZZ_OBJ)/tests/fuzz/$(notdir $(f)).c.o $(FUZZ_LCM_OBJS) $(BUILD)/fuzz/.lcm-seeds)\
   $(eval FUZZ_LINK_$(notdir $(f)) := $(call pkglibs,lcm)))
 
-FUZZERS += $(FUZZ_DRV) $(BIN)/fuzz_candump_load $(BIN)/fuzz_config $(FUZZ_CORE) $(FUZZ_LCM)
+# The LCM reassembly (wire/reasm.c) on sequences of datagrams.
+$(BIN)/fuzz_wire: $(call fuzz_objs,tests/fuzz/fuzz_wire.c wire/reasm.c)
+
+FUZZERS += $(FUZZ_DRV) $(BIN)/fuzz_candump_load $(BIN)/fuzz_config $(FUZZ_CORE) $(FUZZ_LCM) $(BIN)/fuzz_wire
 $(FUZZERS):
 	@mkdir -p $(@D)
 	$(FUZZ_CXX) -fsanitize=fuzzer $(FUZZ_SAN) -o $@ $(filter %.o,$^) $(FUZZ_LINK_$(@F)) -lm

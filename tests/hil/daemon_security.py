@@ -12,6 +12,28 @@
                                  reset flood refused and counted in status_t; a signed
                                  command from a non-loopback source never reaches the
                                  daemon (its socket filter); the monitor shows it all
+  daemon_security.py wire        the two datagrams that crash liblcm subscribers (a
+                                 fragment at offset 0xFFFFFF00; a channel without its
+                                 NUL) on every channel, from this host and from
+                                 another, against the daemon with commands on, the
+                                 monitor, both supervisors, both command clients,
+                                 contactd-view's server and contactd-logger: all
+                                 keep running and working, from another host nothing
+                                 arrives; a plain liblcm subscriber dies of them
+  daemon_security.py wire-open   the same from another host with the group opened
+                                 (--network, lcm.network: true): it arrives, is
+                                 refused, and nothing dies of it
+  daemon_security.py spoof       supervisors believe only contactd: with the daemon in
+                                 FAULT, spoofed "RUNNING, no contact" contacts_t from
+                                 this host and another never make either supervisor
+                                 decide NONE; after the daemon is killed, neither do
+                                 200 Hz spoofs nor replays of its own messages; a
+                                 forged success ack never beats the daemon's real
+                                 refusal of a set_payload (10 runs per supervisor)
+  daemon_security.py busoff      a forged bus-off error frame on a bus whose data keeps
+                                 coming is not believed (the bus stays error-active,
+                                 counted as refuted); the same report with the bus
+                                 silent after it is (negative control)
   daemon_security.py exposure    a group routed elsewhere than loopback refuses the
                                  start (with the fix in the message) unless lcm.network
   daemon_security.py signals     SIGHUP with a broken configuration keeps it running;
@@ -22,7 +44,8 @@ import json, os, signal, socket, struct, subprocess, sys, tempfile, threading, t
 
 sys.path.insert(0, "build/gen/python")
 sys.path.insert(0, "tests/hil")
-import lcm  # noqa: E402
+sys.path.insert(0, "wire")
+import lcmwire  # noqa: E402
 from contactd import ack_t, command_t, contacts_t, status_t  # noqa: E402
 import daemon_hil as dh  # noqa: E402
 
@@ -49,8 +72,10 @@ def decoded(cls, data):
 
 
 class Sub:
+    """The test's own subscriber: it must survive what it checks (wire/lcmwire.py)."""
+
     def __init__(self):
-        self.lc = lcm.LCM(URL)
+        self.lc = lcmwire.Receiver(URL)
         self.status, self.acks, self.contacts = [], [], []
         self.lc.subscribe("CONTACTD_STATUS", lambda c, d: self._add(self.status, status_t, d))
         self.lc.subscribe("CONTACTD_ACK", lambda c, d: self._add(self.acks, ack_t, d))
@@ -157,8 +182,11 @@ class Remote:
         subprocess.run(["nsenter", "-t", str(self.ns.pid), "-n"] + cmd, check=True)
 
     def send(self, data, host, port):
-        self.nsx([dh.sys.executable, "-c", "import socket,sys; s=socket.socket(socket.AF_INET,socket.SOCK_DGRAM); "
-                  "s.sendto(bytes.fromhex(sys.argv[1]), (sys.argv[2], int(sys.argv[3])))", data.hex(), host, str(port)])
+        """One datagram, or a list of them in order (one process for all)."""
+        many = data if isinstance(data, list) else [data]
+        self.nsx([dh.sys.executable, "-c", "import socket,sys,time; s=socket.socket(socket.AF_INET,socket.SOCK_DGRAM)\n"
+                  "for h in sys.argv[3].split(','): s.sendto(bytes.fromhex(h), (sys.argv[1], int(sys.argv[2]))); "
+                  "time.sleep(0.002)", host, str(port), ",".join(d.hex() for d in many)])
 
     def __exit__(self, *a):
         subprocess.run(["ip", "link", "del", "cdv0"], stderr=subprocess.DEVNULL)
@@ -183,7 +211,7 @@ def crafted():
 
 
 def send_crafted(times=20):
-    lc = lcm.LCM(URL)
+    lc = lcmwire.Sender(URL)
     for _ in range(times):
         for ch, ds in crafted().items():
             for data in ds:
@@ -199,13 +227,17 @@ def mode_datagrams(d):
     check(lcm_sockets(p.pid) == 0, "commands off: the daemon has no socket on the LCM port (%d)" % lcm_sockets(p.pid))
     mon = subprocess.Popen([BIN + "/contactd-monitor", "--url", URL, "--json", "--interval", "0.2"],
                            stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
-    sup = [subprocess.Popen([BIN + "/contactd-supervisor-example", "--url", URL, "--json"],
+    pub = ["--pubkey", dh.bed_public_key(d)]   # the bed's daemon signs its outputs
+    sup = [subprocess.Popen([BIN + "/contactd-supervisor-example", "--url", URL, "--json"] + pub,
                             stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True),
-           subprocess.Popen([dh.sys.executable, "tools/examples/supervisor.py", "--url", URL, "--json"],
+           subprocess.Popen([dh.sys.executable, "tools/examples/supervisor.py", "--url", URL, "--json"] + pub,
                             stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)]
     # Each says when it listens ("listening" / "ready" on stderr).
     for q in [mon] + sup:
-        q.stderr.readline()
+        for _ in range(5):
+            line = q.stderr.readline()
+            if not line or "listening" in line or line.startswith("ready"):
+                break
     time.sleep(0.5)
     before = len(sub.status)
     send_crafted()
@@ -236,9 +268,13 @@ def mode_datagrams(d):
     sub.close()
 
 
+PUBKEY = []   # the bed's public key, once its configuration is written
+
+
 def client(kind, key, *args, client_name="cell"):
     cmd = ([BIN + "/contactd-command"] if kind == "C" else [dh.sys.executable, "tools/examples/command.py"])
-    r = subprocess.run(cmd + ["--key", key, "--url", URL, "--client", client_name, "--timeout", "5"] + list(args),
+    pk = ["--pubkey", PUBKEY[0]] if PUBKEY and os.path.exists(PUBKEY[0]) else []
+    r = subprocess.run(cmd + ["--key", key, "--url", URL, "--client", client_name, "--timeout", "5"] + pk + list(args),
                        capture_output=True, text=True)
     return r.returncode, (r.stdout + r.stderr).strip()
 
@@ -273,13 +309,31 @@ def mode_commands(d):
     os.chmod(bad, 0o644)
     rc, out = client("C", bad, "tare")
     check(rc == 3 and "readable by its owner only" in out, "C client refuses a world-readable key (%r)" % out)
-    # The same seq twice.
-    rc1, _ = client("C", key, "--seq", "5", "tare", "nosuch", client_name="replayer")
-    rc2, out = client("C", key, "--seq", "5", "tare", "nosuch", client_name="replayer")
-    check(rc1 == 1 and rc2 == 1 and "seq not above" in out, "a replayed seq refused (%r)" % out)
+    # Recorded and replayed: the same bytes 200 times get one answer; an older
+    # command of the same client after a newer one is refused.
+    import command as cl0   # tools/examples/command.py
+    rec = command_t()
+    rec.utime = time.time_ns() // 1000
+    rec.seq, rec.client, rec.command, rec.target, rec.params, rec.nparams = 5, "replayer", "tare", "nosuch", [], 0
+    data = cl0.sign(rec, bytes.fromhex(KEY)).encode()
+    tx0 = lcmwire.Sender(URL)
+    for _ in range(200):
+        tx0.publish("CONTACTD_COMMAND", data)
+    time.sleep(1.5)
+    answers = [a for a in sub.acks if a.client == "replayer" and a.seq == 5]
+    check(len(answers) == 1, "200 copies of one command: %d answer(s)" % len(answers))
+    rc1, _ = client("C", key, "--seq", "7", "tare", "nosuch", client_name="replayer2")
+    old = command_t()
+    old.utime = time.time_ns() // 1000 - 300000
+    old.seq, old.client, old.command, old.target, old.params, old.nparams = 6, "replayer2", "tare", "nosuch", [], 0
+    tx0.publish("CONTACTD_COMMAND", cl0.sign(old, bytes.fromhex(KEY)).encode())
+    time.sleep(1.0)
+    late = [a for a in sub.acks if a.client == "replayer2" and a.seq == 6]
+    check(rc1 == 1 and late and "not after the client's last command" in late[0].reason,
+          "a command older than the client's last refused (%r)" % (late[0].reason if late else None))
     # A reset flood at 200 Hz: all but the first refused.
     import command as cl   # tools/examples/command.py
-    lc = lcm.LCM(URL)
+    lc = lcmwire.Sender(URL)
     t0 = time.time_ns() // 1000
     for k in range(20):
         m = command_t()
@@ -348,6 +402,465 @@ def mode_commands(d):
     check(stop(p, d) == 0, "exits 0")
     sub.close()
 
+CHANNELS = ["CONTACTD_COMMAND", "CONTACTD_STATUS", "CONTACTD_CONTACTS", "CONTACTD_RESIDUAL", "CONTACTD_ACK",
+            "CONTACTD_EVENTS"]
+
+
+def attacks(seq):
+    """The two datagrams of the report on every channel: the 23-byte kind (a
+    header and the channel without its NUL, no payload: liblcm hands on
+    data_size 4294967295) first, then the fragment pair (1000 bytes
+    announced, then a fragment at offset 0xFFFFFF00: liblcm's 32-bit bounds
+    check wraps and memcpy writes 4 GiB away)."""
+    out = [struct.pack(">II", lcmwire.MAGIC_SHORT, seq) + ch.encode() for ch in CHANNELS]
+    for k, ch in enumerate(CHANNELS):
+        out.append(struct.pack(">IIIIHH", lcmwire.MAGIC_FRAG, seq + k, 1000, 0, 0, 2) + ch.encode() + b"\0" + bytes(100))
+        out.append(struct.pack(">IIIIHH", lcmwire.MAGIC_FRAG, seq + k, 1000, 0xFFFFFF00, 1, 2) + bytes(300))
+    return out
+
+
+def send_local(data, times=5):
+    """To the group and straight to the port on 127.0.0.1, from one socket."""
+    s4 = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+    for _ in range(times):
+        for d in data:
+            s4.sendto(d, ("239.255.76.67", PORT))
+            time.sleep(0.002)
+            s4.sendto(d, ("127.0.0.1", PORT))
+            time.sleep(0.002)
+    s4.close()
+
+
+class Programs:
+    """Every contactd program that listens, started on the bed's group."""
+
+    def __init__(self, d, tag, net=False, view=True):
+        self.d, self.tag, self.procs, self.logs = d, tag, {}, {}
+        extra = ["--network"] if net else []
+        py = dh.sys.executable
+        self.start("contactd-monitor", [BIN + "/contactd-monitor", "--url", URL, "--json", "--interval", "0.2"] + extra)
+        pub = ["--pubkey", dh.bed_public_key(d)]   # the bed's daemon signs its outputs
+        self.start("C supervisor", [BIN + "/contactd-supervisor-example", "--url", URL, "--json", "--every"] + pub + extra)
+        self.start("Python supervisor", [py, "tools/examples/supervisor.py", "--url", URL, "--json", "--every"] + pub + extra)
+        self.rec = os.path.join(d, "rec-%s.lcm" % tag)
+        self.start("contactd-logger", [BIN + "/contactd-logger", "--url", URL, "--force", self.rec] + extra)
+        if view:
+            self.start("contactd-view", [BIN + "/contactd-view", "--live", "--url", URL, "--port", "0"])
+
+    def start(self, name, cmd):
+        out = open(os.path.join(self.d, "%s-%s.out" % (name.replace(" ", "_"), self.tag)), "w+")
+        err = open(os.path.join(self.d, "%s-%s.err" % (name.replace(" ", "_"), self.tag)), "w+")
+        self.procs[name] = subprocess.Popen(cmd, stdout=out, stderr=err)
+        self.logs[name] = (out, err)
+
+    def text(self, name, which=1):
+        f = self.logs[name][which]
+        f.flush()
+        with open(f.name) as g:
+            return g.read()
+
+    def view_base(self):
+        for _ in range(1200):   # a minute: the bed is slow to start Python
+            m = __import__("re").search(r"open (http://\S+)", self.text("contactd-view", 0))
+            if m:
+                return m.group(1)
+            time.sleep(0.05)
+        return None
+
+    def alive(self):
+        return {n: p.poll() for n, p in self.procs.items()}
+
+    def stop(self):
+        for name, p in self.procs.items():
+            p.send_signal(signal.SIGINT if name == "contactd-logger" else signal.SIGTERM)
+        rcs = {}
+        for name, p in self.procs.items():
+            try:
+                rcs[name] = p.wait(timeout=15)
+            except subprocess.TimeoutExpired:
+                p.kill()
+                rcs[name] = "hung"
+        return rcs
+
+
+def refusals(progs):
+    """What each program said it refused (stderr), by program."""
+    keys = ("not valid LCM", "did not decode", "refused")
+    return {n: any(k in progs.text(n) for k in keys) for n in ("contactd-monitor", "C supervisor",
+                                                              "Python supervisor")}
+
+
+def monitor_status_count(progs):
+    for line in reversed(progs.text("contactd-monitor", 0).splitlines()):
+        try:
+            return json.loads(line)["received"]["status"]
+        except (ValueError, KeyError):
+            continue
+    return -1
+
+
+def mode_wire(d):
+    sub = Sub()
+    cfg, key = with_commands(d)
+    p = start(d, cfg)
+    check(wait_status(sub), "status from the daemon (commands on)")
+    progs = Programs(d, "local")
+    base = progs.view_base()
+    check(base is not None, "contactd-view --live serves (%s)" % base)
+    time.sleep(2.0)
+    # Both command clients wait for an ack that does not come (their command
+    # goes to a channel nobody reads) while the datagrams arrive.
+    nobody = os.path.join(d, "nobody.yaml")
+    with open(nobody, "w") as f:
+        f.write(open(cfg).read().replace("command: CONTACTD_COMMAND", "command: CONTACTD_NOBODY"))
+    waiting = [subprocess.Popen(c + ["--key", key, "--config", nobody, "--url", URL, "--timeout", "6", "tare"],
+                                stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+               for c in ([BIN + "/contactd-command"], [dh.sys.executable, "tools/examples/command.py"])]
+    time.sleep(0.5)
+    before = len(sub.status)
+    s0 = sub.latest()
+    # From another host first: nothing of it may reach any program.
+    with Remote() as r:
+        r.send(attacks(100) * 3, "10.9.0.1", PORT)
+        time.sleep(1.0)
+    check(all(v is None for v in progs.alive().values()) and p.poll() is None,
+          "datagrams from another host: every program still runs (%s)" % progs.alive())
+    check(not any(refusals(progs).values()), "and none of them received any (the loopback filter): %s" %
+          refusals(progs))
+    s1 = sub.latest()
+    check(s0 is not None and s1 is not None and s1.commands_malformed == s0.commands_malformed,
+          "the daemon received none either (commands_malformed %s -> %s)" %
+          (s0.commands_malformed if s0 else None, s1.commands_malformed if s1 else None))
+    # A plain liblcm subscriber beside them (it waits 10 s at most): the negative control.
+    ctl = [subprocess.Popen([BIN + "/hil/bed_lcm", "sub", ch, "3"], stdout=subprocess.DEVNULL,
+                            stderr=subprocess.PIPE, text=True) for ch in ("CONTACTD_EVENTS", "CONTACTD_ACK")]
+    for c in ctl:
+        c.stderr.readline()   # "ready"
+    t_attack = time.time_ns() // 1000
+    m0 = monitor_status_count(progs)
+    send_local(attacks(200))
+    time.sleep(2.0)
+    alive = progs.alive()
+    check(p.poll() is None, "the daemon with commands on survived both datagrams on every channel")
+    check(len(sub.status) > before, "and still publishes")
+    s2 = sub.latest()
+    check(s2 is not None and s2.commands_malformed > s1.commands_malformed and s2.commands_received == 0,
+          "the daemon counted them as malformed (%s), none taken for a command" %
+          (s2.commands_malformed if s2 else None))
+    for name, rc in alive.items():
+        check(rc is None, "%s survived both datagrams on every channel (%s)" % (name, rc))
+    check(all(refusals(progs).values()), "monitor and both supervisors said what they refused: %s" %
+          {n: progs.text(n).strip().splitlines()[-1:] for n in refusals(progs)})
+    time.sleep(1.0)
+    check(monitor_status_count(progs) > m0, "the monitor still takes status messages (%d -> %d)" %
+          (m0, monitor_status_count(progs)))
+    for name in ("C supervisor", "Python supervisor"):
+        n1 = len(progs.text(name, 0).splitlines())
+        time.sleep(0.5)
+        check(len(progs.text(name, 0).splitlines()) > n1, "%s still decides on contacts_t" % name)
+    try:
+        with __import__("urllib.request").request.urlopen(base + "api/state", timeout=10) as f:
+            st = json.loads(f.read())
+        check(st["received"]["status"] > 0, "contactd-view's server still answers and receives (%s)" %
+              st["received"])
+    except Exception as e:   # noqa: BLE001 (any failure is the finding)
+        check(False, "contactd-view's server still answers (%s)" % e)
+    for w, name in zip(waiting, ("C", "Python")):
+        out, err = w.communicate(timeout=20)
+        check(w.returncode == 2 and "no ack" in err, "%s command client waited through them and ended as it "
+              "should with no ack (exit %s, %r)" % (name, w.returncode, err.strip()[-120:]))
+    for name, kind in (("C", "C"), ("Python", "Python")):
+        rc, out = client(kind, key, "set_thresholds", "ee_ft", "20", "12", "5", "3", client_name="after-" + name)
+        check(rc == 0 and out.startswith("ok"), "%s command client works after them (%d %r)" % (name, rc, out[-120:]))
+    rcs = progs.stop()
+    check(rcs["contactd-logger"] == 0, "contactd-logger ends 0 on SIGINT (%s)" % rcs["contactd-logger"])
+    import lcm   # an independent reader of the log (liblcm's)
+    late = [e for e in lcm.EventLog(progs.rec, "r") if e.timestamp > t_attack + 500000]
+    check(any(e.channel == "CONTACTD_STATUS" for e in late),
+          "contactd-logger recorded on after them (%d messages after the attack)" % len(late))
+    check("datagrams refused" in progs.text("contactd-logger") and
+          " 0 datagrams refused" not in progs.text("contactd-logger"),
+          "and said how many it refused (%r)" % progs.text("contactd-logger").strip().splitlines()[-1:])
+    for c, ch in zip(ctl, ("CONTACTD_EVENTS", "CONTACTD_ACK")):
+        try:
+            c.wait(timeout=5)
+        except subprocess.TimeoutExpired:
+            c.kill()
+            c.wait()
+        err = c.stderr.read()
+        check(c.returncode == -signal.SIGSEGV, "negative control: a plain liblcm subscriber to %s dies of them "
+              "(SIGSEGV; got %s)" % (ch, c.returncode))
+        # (The 23-byte datagram makes liblcm read the channel past the datagram,
+        # into whatever its ring buffer holds: what it then hands on varies.)
+        if "data_size" in err:
+            print("note: liblcm handed a subscriber of %s %s" % (ch, err.strip().splitlines()[-1]))
+    check(stop(p, d) == 0, "the daemon exits 0")
+    sub.close()
+
+
+def mode_wire_open(d):
+    """Negative control of the loopback filter: opened deliberately, the other
+    host's datagrams do arrive (and are refused), and nothing dies of them."""
+    sub = Sub()
+    cfg, key = with_commands(d)
+    net = os.path.join(d, "cmdnet2.yaml")
+    with open(net, "w") as f:
+        f.write(open(cfg).read().replace("  network: false\n", "  network: true\n"))
+    p = start(d, net)
+    check(wait_status(sub), "status from the daemon with lcm.network: true")
+    progs = Programs(d, "net", net=True, view=False)
+    time.sleep(3.0)
+    with Remote() as r:
+        r.send(attacks(300) * 3, "10.9.0.1", PORT)
+        time.sleep(1.5)
+    s3 = sub.latest()
+    got = refusals(progs)
+    got["contactd"] = bool(s3 and s3.commands_malformed > 0)
+    check(p.poll() is None and all(v is None for v in progs.alive().values()),
+          "opened (--network, lcm.network: true), every program survives the other host's datagrams (%s)" %
+          progs.alive())
+    check(any(got.values()), "negative control: opened, the other host's datagrams do arrive (refused by %s)" %
+          [n for n, v in got.items() if v])
+    progs.stop()
+    check(stop(p, d) == 0, "exits 0")
+    sub.close()
+
+
+def with_signing(d, cfg, name="signed.yaml"):
+    """cfg with an output key pair of its own (contactd-keygen) in lcm:
+    (the bed's configuration has one already)."""
+    if "sign_key:" in open(cfg).read():
+        return cfg, dh.bed_public_key(d)
+    key = os.path.join(d, "out.key")
+    if not os.path.exists(key):
+        subprocess.run([BIN + "/contactd-keygen", key], check=True, capture_output=True)
+    out = os.path.join(d, name)
+    with open(out, "w") as f:
+        f.write(open(cfg).read().replace("  network: false\n", "  network: false\n  sign_key: %s\n  public_key: %s.pub\n"
+                                         % (key, key)))
+    return out, key + ".pub"
+
+
+def spoof_contacts(tick, seq, instance=0):
+    """What an impostor sends: "RUNNING, no contact", now."""
+    m = contacts_t()
+    m.utime, m.tick, m.seq, m.instance, m.state = time.time_ns() // 1000, tick, seq, instance, status_t.STATE_RUNNING
+    m.suppressed, m.contacts, m.sig = [], [], b""
+    return m.encode()
+
+
+def decisions(path):
+    out = []
+    for line in open(path).read().splitlines():
+        try:
+            out.append(json.loads(line))
+        except ValueError:
+            pass
+    return out
+
+
+def mode_spoof(d):
+    sub = Sub()
+    cfg, key = with_commands(d)
+    cfg, pub = with_signing(d, cfg)
+    raw = []   # the daemon's own contacts_t, as they came
+    rx = lcmwire.Receiver(URL)
+    rx.subscribe("CONTACTD_CONTACTS", lambda ch, data: raw.append(bytes(data)))
+    p = start(d, cfg)
+    check(wait_status(sub), "status from the daemon (signing its outputs)")
+    s0 = sub.latest()
+    check(s0 is not None and s0.nsig == 64, "its status is signed (nsig %s)" % (s0.nsig if s0 else None))
+    sups = {}
+    for name, cmd in (("C", [BIN + "/contactd-supervisor-example"]),
+                      ("Python", [dh.sys.executable, "tools/examples/supervisor.py"])):
+        out = os.path.join(d, "sup-%s.jsonl" % name)
+        sups[name] = (subprocess.Popen(cmd + ["--url", URL, "--pubkey", pub, "--json", "--heartbeat-ms", "1000"],
+                                       stdout=open(out, "w"), stderr=subprocess.PIPE, text=True), out)
+    for q, _ in sups.values():
+        q.stderr.readline()
+    for _ in range(30):
+        rx.handle_timeout(50)
+    time.sleep(1.0)
+    # The daemon is in FAULT (no robot on the bed's buses): the supervisors stop.
+    # From another host: 20 spoofed "RUNNING" datagrams, straight to the port.
+    def lcm_dgram(ch, payload, seq=1):
+        return struct.pack(">II", lcmwire.MAGIC_SHORT, seq) + ch.encode() + b"\0" + payload
+    with Remote() as r:
+        r.send([lcm_dgram("CONTACTD_CONTACTS", spoof_contacts(10 ** 9 + k, 10 ** 9 + k), k) for k in range(20)],
+               "10.9.0.1", PORT)
+        time.sleep(1.0)
+    # From this host: 200 Hz for a second, unsigned.
+    tx = lcmwire.Sender(URL)
+    for k in range(200):
+        tx.publish("CONTACTD_CONTACTS", spoof_contacts(2 * 10 ** 9 + k, 2 * 10 ** 9 + k))
+        time.sleep(0.005)
+    time.sleep(0.5)
+    for name, (q, out) in sups.items():
+        rows = decisions(out)
+        none = [r for r in rows if r["decision"] != "STOP"]
+        spoofs = [r for r in rows if "not from contactd" in r["reason"]]
+        check(rows and not none, "%s supervisor, daemon in FAULT: never anything but STOP through 20 spoofs from "
+              "another host and 200 from this one (%d decisions, %d not STOP)" % (name, len(rows), len(none)))
+        check(spoofs, "%s supervisor said the spoofs were not from contactd (%r)" %
+              (name, spoofs[0]["reason"] if spoofs else rows[-1:]))
+    # The daemon killed: spoofs at 200 Hz and replays of its own messages.
+    for _ in range(10):
+        rx.handle_timeout(20)
+    captured = raw[-50:]
+    check(len(captured) >= 10, "captured %d of the daemon's own contacts_t to replay" % len(captured))
+    marks = {name: len(decisions(out)) for name, (q, out) in sups.items()}
+    p.kill()
+    p.wait()
+    t_end = time.monotonic() + 2.0
+    k = 0
+    while time.monotonic() < t_end:
+        tx.publish("CONTACTD_CONTACTS", spoof_contacts(3 * 10 ** 9 + k, 3 * 10 ** 9 + k))
+        if captured:
+            tx.publish("CONTACTD_CONTACTS", captured[k % len(captured)])
+        k += 1
+        time.sleep(0.005)
+    time.sleep(0.3)
+    for name, (q, out) in sups.items():
+        rows = decisions(out)[marks[name]:]
+        check(all(r["decision"] == "STOP" for r in rows) and
+              any("not from contactd" in r["reason"] or "heartbeat" in r["reason"] for r in rows),
+              "%s supervisor, daemon killed: %d spoofs and replays at 200 Hz over 2 s, only STOP (%s)" %
+              (name, k, sorted(set(r["reason"][:50] for r in rows))))
+        check(q.poll() is None, "%s supervisor still running" % name)
+        q.terminate()
+        q.wait(timeout=10)
+    rx.close()
+    # A forged success ack against the daemon's real refusal of a set_payload.
+    # The status of the daemon started now, not of the one killed above (its
+    # command socket is open before its first status).
+    sub.status.clear()
+    p = start(d, cfg)
+    check(wait_status(sub), "the daemon again (commands on, signing)")
+    forge = lcmwire.Receiver(URL)
+    forged = []
+
+    def on_cmd(ch, data):
+        try:
+            c = command_t.decode(data)
+        except Exception:
+            return
+        if not c.client.startswith("cell-"):
+            return
+        a = ack_t()
+        a.utime, a.seq, a.client, a.command, a.success = time.time_ns() // 1000, c.seq, c.client, c.command, True
+        a.reason, a.values, a.sig = "ok", [2.0, 0.0, 0.0, 0.05], b""
+        a.nvalues = len(a.values)
+        tx.publish("CONTACTD_ACK", a.encode())   # at once: before the daemon can answer
+        forged.append(c.seq)
+
+    forge.subscribe("CONTACTD_COMMAND", on_cmd)
+    runs = 10
+    for name, cmd in (("C", [BIN + "/contactd-supervisor-example"]),
+                      ("Python", [dh.sys.executable, "tools/examples/supervisor.py"])):
+        refused = believed = 0
+        for run in range(runs):
+            q = subprocess.Popen(cmd + ["--url", URL, "--pubkey", pub, "--key", key, "--client", "cell-%s-%d" % (name, run),
+                                        "--json", "--heartbeat-ms", "5000"],
+                                 stdin=subprocess.PIPE, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+            while not q.stderr.readline().startswith("ready"):
+                pass
+            q.stdin.write("grasp part_2kg\n")
+            q.stdin.flush()
+            # Until the supervisor has decided on the answer, the forger
+            # answering every command at once meanwhile. The bound only ends
+            # a hung run: a loaded bed has taken more than 8 s to answer.
+            import select as sel
+            rows, buf, end = [], "", time.monotonic() + 60
+            while time.monotonic() < end:
+                r, _, _ = sel.select([q.stdout.fileno(), forge.sock], [], [], 0.05)
+                if forge.sock in r:
+                    forge.handle()
+                if q.stdout.fileno() in r:
+                    chunk = os.read(q.stdout.fileno(), 65536).decode()
+                    if not chunk:
+                        break
+                    buf += chunk
+                    *done, buf = buf.split("\n")
+                    for line in done:
+                        try:
+                            rows.append(json.loads(line))
+                        except ValueError:
+                            pass
+                if any("payload" in x for x in rows) and any("set_payload refused" in x.get("reason", "")
+                                                             for x in rows):
+                    break
+            q.terminate()
+            q.communicate(timeout=10)
+            acks = [r for r in rows if "payload" in r]
+            stops = [r for r in rows if r.get("decision") == "STOP" and "set_payload refused" in r.get("reason", "")]
+            believed += any(r["success"] for r in acks)
+            ok = bool(acks and not acks[0]["success"] and stops)
+            refused += ok
+            if not ok:
+                st = sub.latest()
+                print("%s supervisor, run %d: acks %s, stops %s, last rows %s; the daemon: %s" %
+                      (name, run, acks, stops, rows[-4:], st and (st.state_name, st.commands_received,
+                                                                 st.commands_rejected, st.last_accepted,
+                                                                 st.last_refused, st.commands_rate_limited,
+                                                                 st.commands_replayed)))
+        check(believed == 0 and refused == runs,
+              "%s supervisor: the forged success ack beat the real refusal in %d of %d runs; the refusal stopped "
+              "the cell in %d" % (name, believed, runs, refused))
+    check(len(forged) >= 2 * runs, "a forged ack went out for each command (%d)" % len(forged))
+    forge.close()
+    check(stop(p, d) == 0, "exits 0")
+    sub.close()
+
+
+def send_error_frame(iface, err_class):
+    """An error frame written to a CAN socket, as any process on the host can."""
+    CAN_ERR_FLAG = 0x20000000
+    s = socket.socket(socket.AF_CAN, socket.SOCK_RAW, socket.CAN_RAW)
+    s.bind((iface,))
+    s.send(struct.pack("=IB3x8s", CAN_ERR_FLAG | err_class, 8, bytes(8)))
+    s.close()
+
+
+def mode_busoff(d):
+    CAN_ERR_BUSOFF = 0x40
+    sub = Sub()
+    cfg = config(d)
+    p = start(d, cfg)
+    check(wait_status(sub), "status from the daemon")
+    sc = dh.scenario("contact_ee", d)
+    rp = subprocess.Popen([BIN + "/contactd-replay", os.path.join(sc, "can.log"), "vcan0=vcan0", "vcan1=vcan1",
+                           "vcan2=vcan2", "vcan3=vcan3", "--quiet"])
+    # Once can0's data flows, a forged bus-off report on it, three times.
+    t = time.monotonic() + 30
+    while time.monotonic() < t:
+        s = sub.latest()
+        if s is not None and s.bus_frames[0] > 500:
+            break
+        time.sleep(0.05)
+    for _ in range(3):
+        send_error_frame("vcan0", CAN_ERR_BUSOFF)
+        time.sleep(0.3)
+    rp.wait()
+    time.sleep(1.0)
+    s = sub.latest()
+    names = list(s.bus_names) if s else []
+    i = names.index("can0") if "can0" in names else 0
+    check(s is not None and s.bus_state[i] == "error-active" and s.bus_off_refuted[i] == 3,
+          "a forged bus-off on can0 while its data flows: not believed (state %s, %s refuted)" %
+          (s.bus_state[i] if s else None, s.bus_off_refuted[i] if s else None))
+    check(s is not None and all(s.bus_off_refuted[k] == 0 for k in range(len(names)) if k != i),
+          "no other bus touched")
+    # Negative control: the same report with nothing after it is believed.
+    send_error_frame("vcan1", CAN_ERR_BUSOFF)
+    time.sleep(1.0)
+    s = sub.latest()
+    j = names.index("can1") if "can1" in names else 1
+    check(s is not None and s.bus_state[j] == "bus-off" and s.bus_off_refuted[j] == 0,
+          "negative control: the same report on a silent can1 is believed (state %s)" %
+          (s.bus_state[j] if s else None))
+    check(stop(p, d) == 0, "exits 0")
+    sub.close()
+
 
 def mode_exposure(d):
     cfg = config(d)
@@ -402,12 +915,14 @@ def mode_signals(d):
 
 def main():
     mode = sys.argv[1] if len(sys.argv) > 1 else ""
-    fn = {"datagrams": mode_datagrams, "commands": mode_commands, "exposure": mode_exposure,
+    fn = {"datagrams": mode_datagrams, "commands": mode_commands, "exposure": mode_exposure, "wire": mode_wire, "spoof": mode_spoof, "busoff": mode_busoff,
+          "wire-open": mode_wire_open,
           "signals": mode_signals}.get(mode)
     if not fn:
         sys.exit(__doc__)
     sys.path.insert(0, "tools/examples")
     with tempfile.TemporaryDirectory(prefix="cdd-sec-") as d:
+        PUBKEY.append(dh.bed_public_key(d))
         fn(d)
     if FAILS:
         print("%d check(s) failed" % len(FAILS))

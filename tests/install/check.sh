@@ -22,7 +22,7 @@ if [ ! -e /etc/contactd/contactd.yaml ]; then
   check "installed contactd without a configuration names the paths it tried, under its PREFIX" \
     "'$dest/opt/cdtest/bin/contactd' --check 2>&1 | grep -q 'neither /etc/contactd/contactd.yaml nor /opt/cdtest/share/contactd/rig.yaml is readable'"
 fi
-for b in contactd contactd-model contactd-dbc contactd-monitor contactd-replay contactd-command; do
+for b in contactd contactd-model contactd-dbc contactd-monitor contactd-replay contactd-command contactd-logger; do
   check "bin/$b installed executable" "[ -x '$dest/opt/cdtest/bin/$b' ]"
 done
 unit=$dest/opt/cdtest/lib/systemd/system/contactd.service

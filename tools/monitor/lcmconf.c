@@ -1,11 +1,13 @@
 /* Reads the `lcm:` section of a contactd YAML file (see lcmconf.h). */
 #include "tools/monitor/lcmconf.h"
+#include "core/regular_file.h"
 
 #include <errno.h>
 #include <limits.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <strings.h>
 #include <unistd.h>
 #include <yaml.h>
 
@@ -28,6 +30,14 @@ static char *slot(cdt_lcmconf *c, const char *parent, const char *key, size_t *c
 	if (!parent && strcmp(key, "url") == 0) {
 		*cap = sizeof c->url;
 		return c->url;
+	}
+	if (!parent && strcmp(key, "network") == 0) {
+		*cap = sizeof c->network;
+		return c->network;
+	}
+	if (!parent && strcmp(key, "public_key") == 0) {
+		*cap = sizeof c->public_key;
+		return c->public_key;
 	}
 	for (int i = 0; i < 5; i++) {
 		char flat[64];
@@ -54,11 +64,9 @@ static const char *event_name(const yaml_event_t *e)
  * lcm:, 3 = inside lcm.<key>: mapping. Deeper nesting is skipped. */
 int cdt_lcmconf_load(const char *path, cdt_lcmconf *c, char *err, size_t errlen)
 {
-	FILE *f = fopen(path, "r");
-	if (!f) {
-		snprintf(err, errlen, "%s: cannot open: %s", path, strerror(errno));
-		return -ENOENT;
-	}
+	FILE *f = cd_open_regular(path, CD_CAP_CONFIG, "the configuration", err, errlen);
+	if (!f)
+		return errno == ENOENT ? -ENOENT : -EINVAL;
 	yaml_parser_t p;
 	yaml_event_t e;
 	int rc = 0;
@@ -184,7 +192,20 @@ out:
 	}
 	yaml_parser_delete(&p);
 	fclose(f);
+	/* A relative public key is the configuration file's neighbour, as for the daemon. */
+	if (!rc && c->public_key[0] && c->public_key[0] != '/') {
+		const char *slash = strrchr(path, '/');
+		char full[sizeof c->public_key];
+		if (slash && snprintf(full, sizeof full, "%.*s/%s", (int)(slash - path), path, c->public_key) <
+				     (int)sizeof full)
+			snprintf(c->public_key, sizeof c->public_key, "%s", full);
+	}
 	return rc;
+}
+
+int cdt_lcmconf_network(const cdt_lcmconf *c)
+{
+	return !strcasecmp(c->network, "true") || !strcasecmp(c->network, "yes") || !strcasecmp(c->network, "on");
 }
 
 static int exists(const char *p)
