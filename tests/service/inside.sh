@@ -115,7 +115,7 @@ check "not enabled on install" [ "$(systemctl is-enabled contactd 2>&1)" = disab
 check "not started on install" [ "$(prop contactd ActiveState)" = inactive ]
 conff=$(dpkg-query -W -f='${Conffiles}\n' contactd | awk 'NF{print $1}')
 check "/etc/contactd/contactd.yaml.example is a conffile" grep -qx /etc/contactd/contactd.yaml.example <<<"$conff"
-for f in /usr/bin/contactd /usr/bin/contactd-monitor /usr/bin/contactd-replay /usr/share/contactd/rig.yaml \
+for f in /usr/bin/contactd /usr/bin/contactd-monitor /usr/bin/contactd-replay /usr/bin/contactd-keygen /usr/share/contactd/rig.yaml \
          /usr/share/doc/contactd/docs/service.md /usr/share/doc/contactd/copyright \
          /usr/lib/python3/dist-packages/contactd/status_t.py /usr/share/java/contactd-lcmtypes.jar \
          /usr/lib/sysusers.d/contactd.conf; do
@@ -165,7 +165,17 @@ systemd-sysusers
 check "systemd-sysusers (make install's sysusers.d entry) creates contactd" id contactd
 cp /etc/contactd/contactd.yaml.example /etc/contactd/contactd.yaml
 bed_config
-check "contactd --check on the installed configuration" contactd --check --quiet --config /etc/contactd/contactd.yaml
+# Signed outputs, as docs/service.md says: the pair from contactd-keygen, the
+# signing key the service user's, both named in the configuration.
+contactd-keygen /etc/contactd/output.key > "$D/keygen.out" 2>&1
+check "contactd-keygen /etc/contactd/output.key ($(head -c 200 "$D/keygen.out"))" [ -s /etc/contactd/output.key.pub ]
+chown contactd:contactd /etc/contactd/output.key
+sed -i -e 's|^  # sign_key: /etc/contactd/output.key$|  sign_key: /etc/contactd/output.key|' \
+       -e 's|^  # public_key: /etc/contactd/output.key.pub$|  public_key: /etc/contactd/output.key.pub|' /etc/contactd/contactd.yaml
+check "the configuration names both keys" bash -c "grep -qx '  sign_key: /etc/contactd/output.key' /etc/contactd/contactd.yaml && grep -qx '  public_key: /etc/contactd/output.key.pub' /etc/contactd/contactd.yaml"
+# (as the service user: a key is read only from a file its reader owns)
+check "contactd --check on the installed configuration" \
+  runuser -u contactd -- contactd --check --quiet --config /etc/contactd/contactd.yaml
 check "the installed daemon's default is /usr/local's (contactd --help)" \
   bash -c 'contactd --help | grep -q " /usr/local/share/contactd/rig.yaml"'
 systemctl daemon-reload
@@ -205,6 +215,7 @@ check "it runs as contactd" [ "$(stat -c %U "/proc/$pid")" = contactd ]
 st=$(monitor 20)
 check "LCM: a subscriber outside the unit gets the status" [ -n "$st" ]
 check "status: realtime and memory locked" jqe '.status.realtime and .status.memory_locked' <<<"${st:-null}"
+check "status: signed (a 64-byte signature)" jqe '.status.nsig == 64' <<<"${st:-null}"
 check "status: frames read on all 4 buses ($(jq -c '.status.bus_frames' <<<"${st:-null}"))" \
   jqe '.status.bus_frames | length == 4 and all(. > 0)' <<<"${st:-null}"
 check "residuals and contacts reach it too ($(jq -c '.received' <<<"${st:-null}"))" \
@@ -246,7 +257,8 @@ sed -i -e '/^commands:/,/^[a-z]/{s/^  enabled: false/  enabled: true/;s|^  # key
 check "commands on in the configuration (--check)" bash -c \
   "grep -qx '  key_file: /etc/contactd/command.key' /etc/contactd/contactd.yaml && runuser -u contactd -- contactd --check --quiet --config /etc/contactd/contactd.yaml"
 # One signed command from outside the unit; any ack (0 done, 1 refused, with
-# the daemon's reason) is a datagram each way, 2 is none.
+# the daemon's reason) is a datagram each way, 2 is none. The ack is believed
+# only with contactd's signature (lcm.public_key of the configuration).
 send_command() {
   contactd-command --key /root/command.key --config /etc/contactd/contactd.yaml \
     --client service-test --timeout "$1" reset_observer > "$D/command.out" 2>&1
