@@ -921,6 +921,38 @@ void build(Ctx &c, const Cfg &cfg, cd_model &m)
             m.meshes.push_back(std::move(tm));
         }
 
+    // Visual meshes: resolved for the viewers only (contactd-view, the
+    // exports); one that is not found is a note, and the viewers draw the
+    // link's collision shapes instead.
+    {
+        int missing = 0;
+        std::string first, first_why;
+        robot::Source at;
+        for (robot::Link &L : R.links)
+            for (robot::Visual &v : L.visuals) {
+                if (v.kind != "mesh")
+                    continue;
+                std::string w;
+                v.path = mesh::resolve(v.uri, dir_of(v.src.file), cfg.package_paths, &w);
+                FILE *f = v.path.empty() ? nullptr : fopen(v.path.c_str(), "rb");
+                if (f) {
+                    fclose(f);
+                    continue;
+                }
+                if (!v.path.empty())
+                    w = "cannot open '" + v.path + "': " + strerror(errno);
+                v.path.clear();
+                if (missing++ == 0) {
+                    first = v.uri;
+                    first_why = w;
+                    at = v.src;
+                }
+            }
+        if (missing)
+            c.diag.note(at.file, at.line, "%d visual mesh%s not found ('%s': %s): viewers draw the collision shapes",
+                        missing, missing > 1 ? "es" : "", first.c_str(), first_why.c_str());
+    }
+
     // Tree: depth-first from the root, so that every parent precedes its children.
     std::vector<std::vector<int>> child_joints(R.links.size());
     for (size_t j = 0; j < R.joints.size(); j++)

@@ -58,6 +58,22 @@ struct Collision {
     Source src;
 };
 
+// A <visual>: what viewers draw (contactd-view, the exports); no part of
+// the dynamics or the localization. Read leniently: a visual contactd
+// cannot draw is left out with a note, never a refusal.
+struct Visual {
+    std::string kind;           // box, cylinder, sphere, capsule or mesh
+    Pose origin;                // shape frame in the link frame
+    double radius = 0, length = 0;
+    Vec3 size = Vec3::Zero();   // box: full edge lengths
+    std::string uri;            // mesh: as written
+    std::string path;           // mesh: the file it resolved to, "" when not found
+    Vec3 scale = Vec3::Ones();  // mesh
+    bool has_rgba = false;      // a <material> colour (inline or named at the top level)
+    double rgba[4] = { 0.8, 0.8, 0.8, 1.0 };
+    Source src;
+};
+
 struct Link {
     std::string name;
     bool has_inertial = false;
@@ -66,6 +82,7 @@ struct Link {
     std::string inertia_why;
     Source inertia_src;            // the <inertia> element
     std::vector<Collision> collisions;
+    std::vector<Visual> visuals;
     bool from_config = false;   // added by the YAML (model.attach, a sensor's body, model.mount)
     Source src;
 };

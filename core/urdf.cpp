@@ -9,6 +9,8 @@
 #include <cstdlib>
 #include <cstring>
 #include <fstream>
+#include <algorithm>
+#include <array>
 #include <map>
 #include <set>
 #include <sstream>
@@ -244,6 +246,97 @@ struct Reader {
         L.collisions.push_back(c);
     }
 
+    // n numbers of attribute `name`, or false (a visual is read leniently).
+    static bool soft_numbers(const XMLElement *e, const char *name, double *out, int n)
+    {
+        const char *p = e->Attribute(name);
+        if (!p)
+            return false;
+        for (int i = 0; i < n; i++) {
+            char *end;
+            double x = strtod(p, &end);
+            if (end == p || !std::isfinite(x))
+                return false;
+            out[i] = x;
+            p = end;
+        }
+        while (*p == ' ' || *p == '\t' || *p == '\n' || *p == '\r')
+            p++;
+        return *p == 0;
+    }
+
+    static bool soft_rgba(const XMLElement *material, double rgba[4])
+    {
+        const XMLElement *c = material ? material->FirstChildElement("color") : nullptr;
+        return c && soft_numbers(c, "rgba", rgba, 4);
+    }
+
+    // Top-level <material name=..><color rgba=../></material>, for the
+    // visuals that name one.
+    std::map<std::string, std::array<double, 4>> materials;
+
+    // A <visual>: kept for the viewers; one contactd cannot draw is left out
+    // with a note (the description still loads: nothing else depends on it).
+    void visual(const XMLElement *e, robot::Link &L)
+    {
+        robot::Visual v;
+        v.src = { file, e->GetLineNum() };
+        auto skip = [&](const char *why) { ignore(e, "<visual>", why); };
+        if (const XMLElement *o = e->FirstChildElement("origin")) {
+            double a[3];
+            if (o->Attribute("xyz")) {
+                if (!soft_numbers(o, "xyz", a, 3))
+                    return skip("viewers cannot draw it: its origin is not three numbers");
+                v.origin.p = Vec3(a[0], a[1], a[2]);
+            }
+            if (o->Attribute("rpy")) {
+                if (!soft_numbers(o, "rpy", a, 3))
+                    return skip("viewers cannot draw it: its origin is not three numbers");
+                v.origin.R = rpy_to_R(a[0], a[1], a[2]);
+            }
+        }
+        const XMLElement *g = e->FirstChildElement("geometry");
+        const XMLElement *s = g ? g->FirstChildElement() : nullptr;
+        if (!s)
+            return skip("viewers cannot draw it: no geometry");
+        v.kind = s->Name();
+        double a[3];
+        if (v.kind == "box") {
+            if (!soft_numbers(s, "size", a, 3))
+                return skip("viewers cannot draw it: a box without three sizes");
+            v.size = Vec3(a[0], a[1], a[2]);
+        } else if (v.kind == "cylinder" || v.kind == "capsule") {
+            if (!soft_numbers(s, "radius", &v.radius, 1) || !soft_numbers(s, "length", &v.length, 1))
+                return skip("viewers cannot draw it: a cylinder without radius and length");
+        } else if (v.kind == "sphere") {
+            if (!soft_numbers(s, "radius", &v.radius, 1))
+                return skip("viewers cannot draw it: a sphere without a radius");
+        } else if (v.kind == "mesh") {
+            v.uri = s->Attribute("filename") ? s->Attribute("filename") : "";
+            if (v.uri.empty() || v.uri.find("${") != std::string::npos || v.uri.find("$(") != std::string::npos)
+                return skip("viewers cannot draw it: a mesh without a usable file name");
+            if (s->Attribute("scale")) {
+                if (!soft_numbers(s, "scale", a, 3))
+                    return skip("viewers cannot draw it: a mesh scale that is not three numbers");
+                v.scale = Vec3(a[0], a[1], a[2]);
+            }
+        } else {
+            return skip("viewers cannot draw it: a geometry other than box, cylinder, sphere, capsule and mesh");
+        }
+        if (const XMLElement *m = e->FirstChildElement("material")) {
+            if (soft_rgba(m, v.rgba)) {
+                v.has_rgba = true;
+            } else if (m->Attribute("name")) {
+                auto it = materials.find(m->Attribute("name"));
+                if (it != materials.end()) {
+                    std::copy(it->second.begin(), it->second.end(), v.rgba);
+                    v.has_rgba = true;
+                }
+            }
+        }
+        L.visuals.push_back(v);
+    }
+
     void link(const XMLElement *e, robot::Robot &R)
     {
         robot::Link L;
@@ -263,7 +356,7 @@ struct Reader {
             } else if (k == "collision") {
                 collision(c, L);
             } else if (k == "visual") {
-                ignore(c, "<visual>", "contactd localizes on <collision> geometry only");
+                visual(c, L);
             } else {
                 unexpected(c, ("link '" + L.name + "'").c_str());
             }
@@ -346,6 +439,11 @@ struct Reader {
     {
         R.name = root->Attribute("name") ? root->Attribute("name") : "";
         std::vector<std::pair<std::string, std::string>> ends;
+        for (const XMLElement *c = root->FirstChildElement("material"); c; c = c->NextSiblingElement("material")) {
+            std::array<double, 4> rgba;
+            if (c->Attribute("name") && soft_rgba(c, rgba.data()))
+                materials[c->Attribute("name")] = rgba;
+        }
         for (const XMLElement *c = root->FirstChildElement(); c; c = c->NextSiblingElement()) {
             std::string k = c->Name();
             if (k == "link")
@@ -353,7 +451,7 @@ struct Reader {
             else if (k == "joint")
                 joint(c, R, ends);
             else if (k == "material")
-                ignore(c, "<material>", "only used by <visual>");
+                continue;   // read above, for the visuals
             else if (k == "transmission" || k == "ros2_control")
                 ignore(c, "<" + k + ">", "joint torques come from the configured devices");
             else if (k == "gazebo")

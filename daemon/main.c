@@ -1,6 +1,6 @@
 /* contactd: CAN in, extended momentum observer at 8 kHz, contacts out on LCM.
  *
- *   contactd [--config FILE] [--check] [--strict] [--quiet]
+ *   contactd [--config FILE] [--check [--json]] [--strict] [--quiet]
  *   contactd --config FILE --replay LOG [--output out.jsonl [--streams LIST]] [--lcm-log out.lcm]
  *                  [--commands FILE]
  *
@@ -40,7 +40,7 @@
 
 static void usage(FILE *f)
 {
-	fputs("usage: contactd [--config FILE] [--check] [--strict] [--quiet]\n"
+	fputs("usage: contactd [--config FILE] [--check [--json]] [--strict] [--quiet]\n"
 	      "       contactd [--config FILE] --replay LOG [--output OUT.jsonl [--streams LIST]]\n"
 	      "                [--lcm-log OUT.lcm] [--commands FILE]\n"
 	      "  --config FILE   configuration (default: $CONTACTD_CONFIG, else config/rig.yaml\n"
@@ -48,6 +48,8 @@ static void usage(FILE *f)
 	      "                  PREFIX/share/contactd/rig.yaml)\n"
 	      "  --check         validate the configuration and bus loads, list what the model\n"
 	      "                  load ignored (warnings, notes), then exit\n"
+	      "  --json          with --check: the daemon's reading of the configuration as\n"
+	      "                  JSON on stdout (LCM URL and channels, rates, buses, names)\n"
 	      "  --strict        refuse a configuration whose model load gave warnings\n"
 	      "  --replay LOG    offline: process a candump log through the same loop, as fast\n"
 	      "                  as possible, timed by the log's timestamps (no CAN, no root)\n"
@@ -430,6 +432,61 @@ stop_lcm:
 	return status;
 }
 
+static void json_str(const char *s)
+{
+	putchar('"');
+	for (; *s; s++) {
+		if (*s == '"' || *s == '\\')
+			printf("\\%c", *s);
+		else if ((unsigned char)*s < 0x20)
+			printf("\\u%04x", *s);
+		else
+			putchar(*s);
+	}
+	putchar('"');
+}
+
+/* --check --json: what the daemon read, for the tools that listen to it
+ * (contactd-view --live, the supervisors): they take the URL and channels
+ * from here instead of reading the YAML their own way. */
+static void print_check_json(const cdd_config *c, const cd_model *m, const char *config, double rate_hz)
+{
+	printf("{\"config\":");
+	json_str(config);
+	printf(",\"rate_hz\":%.17g,\"lcm\":{\"url\":", rate_hz);
+	json_str(c->lcm.url);
+	printf(",\"network\":%s,\"channels\":{\"residual\":", c->lcm.network ? "true" : "false");
+	json_str(c->lcm.ch_residual);
+	printf(",\"contacts\":");
+	json_str(c->lcm.ch_contacts);
+	printf(",\"status\":");
+	json_str(c->lcm.ch_status);
+	printf(",\"events\":");
+	json_str(c->lcm.ch_events);
+	printf(",\"command\":");
+	json_str(c->lcm.ch_command);
+	printf(",\"ack\":");
+	json_str(c->lcm.ch_ack);
+	printf("},\"residual_decimation\":%d,\"status_hz\":%.17g,\"contacts_hz\":%.17g},",
+	       c->lcm.residual_decimation, c->lcm.status_hz, c->lcm.contacts_hz);
+	printf("\"joints\":[");
+	for (int j = 0; j < cd_model_joint_count(m); j++)
+		printf("%s", j ? "," : ""), json_str(cd_model_joint_name(m, j));
+	printf("],\"sensors\":[");
+	for (int s = 0; s < cd_model_sensor_count(m); s++)
+		printf("%s", s ? "," : ""), json_str(cd_model_sensor_name(m, s));
+	printf("],\"buses\":[");
+	for (int b = 0; b < c->nbuses; b++) {
+		printf("%s{\"name\":", b ? "," : "");
+		json_str(c->bus[b].name);
+		printf(",\"iface\":");
+		json_str(c->bus[b].iface);
+		printf(",\"fd\":%s}", c->bus[b].fd ? "true" : "false");
+	}
+	printf("],\"commands\":{\"enabled\":%s}}\n", c->commands.enabled ? "true" : "false");
+	fflush(stdout);
+}
+
 int main(int argc, char **argv)
 {
 	static const struct option opts[] = {
@@ -440,15 +497,16 @@ int main(int argc, char **argv)
 		{ "streams", required_argument, 0, 'S' },
 		{ "commands", required_argument, 0, 'C' },
 		{ "check", no_argument, 0, 'k' },
+		{ "json", no_argument, 0, 'j' },
 		{ "strict", no_argument, 0, 's' },
 		{ "quiet", no_argument, 0, 'q' },
 		{ "help", no_argument, 0, 'h' },
 		{ 0, 0, 0, 0 },
 	};
 	const char *config = NULL, *replay = NULL, *out = NULL, *lcmlog = NULL, *streams = NULL, *sched = NULL;
-	bool check = false, quiet = false, strict = false;
+	bool check = false, quiet = false, strict = false, json = false;
 	int o;
-	while ((o = getopt_long(argc, argv, "c:r:o:l:S:C:ksqh", opts, NULL)) != -1) {
+	while ((o = getopt_long(argc, argv, "c:r:o:l:S:C:ksqhj", opts, NULL)) != -1) {
 		switch (o) {
 		case 'c': config = optarg; break;
 		case 'r': replay = optarg; break;
@@ -457,6 +515,7 @@ int main(int argc, char **argv)
 		case 'S': streams = optarg; break;
 		case 'C': sched = optarg; break;
 		case 'k': check = true; break;
+		case 'j': json = true; break;
 		case 's': strict = true; break;
 		case 'q': quiet = true; break;
 		case 'h': usage(stdout); return 0;
@@ -466,6 +525,10 @@ int main(int argc, char **argv)
 	if (optind < argc) {
 		fprintf(stderr, "contactd: unexpected argument '%s'\n", argv[optind]);
 		usage(stderr);
+		return 2;
+	}
+	if (json && !check) {
+		fprintf(stderr, "contactd: --json goes with --check\n");
 		return 2;
 	}
 	if ((out || lcmlog) && !replay) {
@@ -558,6 +621,8 @@ int main(int argc, char **argv)
 		if (!status)
 			fprintf(stderr, "contactd: %s: configuration valid (%d joints, %d sensors, %d buses, %.0f Hz)\n",
 				config, L.njoints, L.nsensors, L.nbuses, L.rate_hz);
+		if (!status && json)
+			print_check_json(&cfg, model, config, L.rate_hz);
 	} else if (replay) {
 		cdd_streams st;
 		cdd_streams_default(&st, L.rate_hz, cfg.lcm.status_hz);

@@ -1,12 +1,15 @@
 // contactd-model: inspect the robot model of a contactd configuration.
 //
-//   contactd-model info --config FILE [--strict]
+//   contactd-model info --config FILE [--json] [--strict]
 //   contactd-model dynamics --config FILE --q q1,...,qn --qd qd1,...,qdn [--strict]
 //   contactd-model localize --config FILE --q q1,...,qn --segment NAME --wrench fx,fy,fz,mx,my,mz [--strict]
 //
 // `info` prints joints, locked joints, sensors, segments, per link its
-// mass, centre of mass, inertia and collision shapes (kind, source file,
-// triangles), and the load's warnings and notes (JSON); the warnings and
+// mass, centre of mass, inertia, collision shapes (kind, pose, source file,
+// triangles) and visuals, the description's joint tree (every joint with its
+// origin and axis, parents first: what a viewer needs to place the links at
+// q), and the load's warnings and notes (JSON); the tools in tools/ read the
+// model from it instead of reading the YAML and URDF again; the warnings and
 // notes also go to stderr for every command, and --strict refuses a
 // configuration with warnings (exit 1);
 // `dynamics` prints M, g, n = g − Cᵀq̇, p = M q̇ and, per sensor, the virtual
@@ -23,10 +26,11 @@
 #include <vector>
 
 #include "core/contactd_core.h"
+#include "core/model.hpp"
 
 static void usage(FILE *f)
 {
-    fprintf(f, "usage: contactd-model info --config FILE [--strict]\n"
+    fprintf(f, "usage: contactd-model info --config FILE [--json] [--strict]\n"
                "       contactd-model dynamics --config FILE --q q1,...,qn --qd qd1,...,qdn [--strict]\n"
                "       contactd-model localize --config FILE --q q1,...,qn --segment NAME --wrench fx,fy,fz,mx,my,mz "
                "[--strict]\n"
@@ -91,6 +95,93 @@ static void jstr(const char *s)
             putchar(*s);
     }
     putchar('"');
+}
+
+// A pose as the viewers take it: origin and row-major rotation.
+static void jpose(const cd::Pose &X)
+{
+    printf("\"xyz\":");
+    jarr(X.p.data(), 3);
+    double R[9];
+    for (int a = 0; a < 3; a++)
+        for (int b = 0; b < 3; b++)
+            R[3 * a + b] = X.R(a, b);
+    printf(",\"R\":");
+    jarr(R, 9);
+}
+
+static void jvisual(const cd::robot::Visual &v)
+{
+    printf("{\"kind\":");
+    jstr(v.kind.c_str());
+    printf(",");
+    jpose(v.origin);
+    if (v.kind == "box") {
+        printf(",\"size\":");
+        jarr(v.size.data(), 3);
+    } else if (v.kind == "mesh") {
+        printf(",\"uri\":");
+        jstr(v.uri.c_str());
+        printf(",\"file\":");
+        if (v.path.empty())
+            printf("null");
+        else
+            jstr(v.path.c_str());
+        printf(",\"scale\":");
+        jarr(v.scale.data(), 3);
+    } else {
+        printf(",\"radius\":");
+        jnum(v.radius);
+        if (v.kind != "sphere") {
+            printf(",\"length\":");
+            jnum(v.length);
+        }
+    }
+    if (v.has_rgba) {
+        printf(",\"rgba\":");
+        jarr(v.rgba, 4);
+    }
+    printf("}");
+}
+
+// The description's joints (every URDF joint and those the configuration
+// inserted), parents before children: what a viewer needs to place every
+// link at q.
+static void jtree(const cd_model *m)
+{
+    const cd::robot::Robot &R = m->robot;
+    std::vector<int> order;
+    std::vector<char> placed(R.links.size(), 0);
+    placed[R.root] = 1;
+    for (bool grew = true; grew;) {
+        grew = false;
+        for (size_t j = 0; j < R.joints.size(); j++) {
+            const cd::robot::Joint &J = R.joints[j];
+            if (placed[J.parent] && !placed[J.child]) {
+                placed[J.child] = 1;
+                order.push_back((int)j);
+                grew = true;
+            }
+        }
+    }
+    printf("[");
+    for (size_t k = 0; k < order.size(); k++) {
+        const cd::robot::Joint &J = R.joints[order[k]];
+        printf("%s\n  {\"name\":", k ? "," : "");
+        jstr(J.name.c_str());
+        printf(",\"type\":");
+        jstr(cd::robot::joint_type_name(J.type));
+        printf(",\"parent\":");
+        jstr(R.links[J.parent].name.c_str());
+        printf(",\"child\":");
+        jstr(R.links[J.child].name.c_str());
+        printf(",");
+        jpose(J.origin);
+        printf(",\"axis\":");
+        jarr(J.axis.data(), 3);
+        printf(",\"from\":\"%s\"}", J.from_config ? "config" : "urdf");
+    }
+    printf("]");
 }
 
 static const char *kind_name(int k) { return k == CD_SENSOR_FT6 ? "ft6" : "torque1"; }
@@ -173,11 +264,20 @@ static int info(const cd_model *m)
             printf("null");
         printf(",\"shapes\":[");
         int k = 0;
+        const cd::robot::Link &RL = m->robot.links[m->links[l].desc];
         for (int i = 0; i < nshape; i++) {
             const cd_shape &sh = shapes[i];
             if (sh.link != l)
                 continue;
-            printf("%s{\"kind\":\"%s\"", k++ ? "," : "", kinds[sh.kind]);
+            const cd::robot::Collision &col = RL.collisions[k];
+            printf("%s{\"kind\":\"%s\",", k++ ? "," : "", kinds[sh.kind]);
+            jpose(col.origin);
+            if (sh.kind == CD_SHAPE_MESH) {
+                printf(",\"uri\":");
+                jstr(col.uri.c_str());
+                printf(",\"scale\":");
+                jarr(col.scale.data(), 3);
+            }
             if (sh.kind == CD_SHAPE_MESH) {
                 printf(",\"file\":");
                 jstr(cd_model_shape_file(m, i));
@@ -198,9 +298,26 @@ static int info(const cd_model *m)
             jstr(cd_model_shape_declared(m, i));
             printf("}");
         }
+        printf("],\"visuals\":[");
+        for (size_t v = 0; v < RL.visuals.size(); v++) {
+            printf("%s", v ? "," : "");
+            jvisual(RL.visuals[v]);
+        }
         printf("]}");
     }
-    printf("],\n \"total_mass\":");
+    printf("],\n \"robot\":");
+    jstr(m->robot.name.c_str());
+    printf(",\n \"urdf\":");
+    jstr(m->urdf_path.c_str());
+    printf(",\n \"root\":");
+    jstr(m->robot.links[m->robot.root].name.c_str());
+    double g[3];
+    cd_model_gravity_vector(m, g);
+    printf(",\n \"gravity\":");
+    jarr(g, 3);
+    printf(",\n \"tree\":");
+    jtree(m);
+    printf(",\n \"total_mass\":");
     jnum(cd_model_total_mass(m));
     printf(",\n \"collision_shapes\":%d,\n \"warnings\":[", nshape);
     for (int i = 0; i < cd_model_warning_count(m); i++)
@@ -404,6 +521,8 @@ int main(int argc, char **argv)
             strict = true;
             continue;
         }
+        if (a == "--json" && cmd == "info")    // info is JSON; the flag says so at the call site
+            continue;
         if (a == "--batch" && cmd == "localize") {
             batch = true;
             continue;

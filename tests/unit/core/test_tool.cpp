@@ -98,7 +98,9 @@ START_TEST(t_help_info_strict)
                         "assert abs(L[\"panda_link3\"][\"mass\"]-3.228604)<1e-12; "
                         "assert L[\"ee_ft_link\"][\"from\"]==\"config\" and L[\"ee_ft_link\"][\"inertia\"][5]==1.2e-4; "
                         "assert L[\"ui_handle\"][\"parent\"]==\"panda_link5\"; "
-                        "assert d[\"warnings\"]==[] and any(\"<visual>\" in n for n in d[\"notes\"]); print(\"ok\")'";
+                        "assert d[\"warnings\"]==[] and len(L[\"panda_link3\"][\"visuals\"])==1; "
+                        "assert L[\"panda_link3\"][\"visuals\"][0][\"file\"].endswith(\"meshes/visual/link3.dae\"); "
+                        "assert len(d[\"tree\"])==len(d[\"links\"])-1 and d[\"root\"]==\"rig_mount\"; print(\"ok\")'";
     int rc = run("AMENT_PREFIX_PATH=" + prefix + " " + TOOL + " info --strict --config config/rig-published.yaml | " + check, out);
     ck_assert_msg(rc == 0 && out.find("ok") != std::string::npos, "rc %d: %s", rc, out.c_str());
     // A warning (an element contactd does not know) and --strict: refused.

@@ -16,6 +16,7 @@
 #include <unistd.h>
 
 #include "core/contactd_core.h"
+#include "core/model.hpp"
 
 #include <check.h>
 
@@ -137,6 +138,36 @@ int shapes_on(const cd_model *m, const char *link, int kind)
 
 } // namespace
 
+// Visuals are for the viewers: one contactd cannot draw is left out with a
+// note, a mesh that is not found is one note for all, and neither refuses
+// the description; a named top-level material gives its colour.
+START_TEST(t_visuals_lenient)
+{
+    std::string u = kUrdf;
+    u = edit(u, "<visual><geometry><cylinder radius=\"0.04\" length=\"0.3\"/></geometry></visual>",
+             "<visual><origin xyz=\"0 0 0.15\" rpy=\"0 0 1\"/><geometry><box size=\"0.1 0.2 0.3\"/></geometry>"
+             "<material name=\"blue\"/></visual>"
+             "<visual><geometry><box size=\"0.1 x 0.3\"/></geometry></visual>"
+             "<visual><geometry><mesh filename=\"missing/a.stl\"/></geometry></visual>"
+             "<visual><geometry><mesh filename=\"missing/b.stl\" scale=\"2 2 2\"/></geometry></visual>");
+    u = edit(u, "<link name=\"base\">", "<material name=\"blue\"><color rgba=\"0 0 1 1\"/></material>\n<link name=\"base\">");
+    Loaded L = load(u);
+    expect_ok(L);
+    ck_assert_int_eq(cd_model_warning_count(L.m), 0);
+    const cd::robot::Link &l1 = L.m->robot.links[L.m->robot.find_link("l1")];
+    ck_assert_int_eq((int)l1.visuals.size(), 3);        // the box with a bad size left out
+    ck_assert_str_eq(l1.visuals[0].kind.c_str(), "box");
+    ck_assert(l1.visuals[0].has_rgba && l1.visuals[0].rgba[2] == 1.0 && l1.visuals[0].rgba[0] == 0.0);
+    ck_assert_double_eq_tol(l1.visuals[0].origin.p.z(), 0.15, 1e-15);
+    ck_assert_double_eq_tol(l1.visuals[0].origin.R(1, 0), std::sin(1.0), 1e-15);
+    ck_assert(l1.visuals[1].path.empty() && l1.visuals[2].path.empty());
+    ck_assert_double_eq(l1.visuals[2].scale.x(), 2.0);
+    ck_assert(has_note(L.m, "1 <visual> element ignored (viewers cannot draw it: a box without three sizes)"));
+    ck_assert(has_note(L.m, "2 visual meshes not found ('missing/a.stl'"));
+    cd_model_free(L.m);
+}
+END_TEST
+
 START_TEST(t_arm_loads)
 {
     Loaded L = load(kUrdf);
@@ -145,7 +176,12 @@ START_TEST(t_arm_loads)
     ck_assert_int_eq(cd_model_link_count(L.m), 5);
     ck_assert_double_eq_tol(cd_model_total_mass(L.m), 3.0, 1e-15);
     ck_assert_int_eq(cd_model_warning_count(L.m), 0);
-    ck_assert(has_note(L.m, "1 <visual> element ignored"));
+    // The <visual> is kept for the viewers (contactd-model info), not a note.
+    ck_assert(!has_note(L.m, "<visual>"));
+    const cd::robot::Link &l1 = L.m->robot.links[L.m->robot.find_link("l1")];
+    ck_assert_int_eq((int)l1.visuals.size(), 1);
+    ck_assert_str_eq(l1.visuals[0].kind.c_str(), "cylinder");
+    ck_assert_double_eq(l1.visuals[0].radius, 0.04);
     ck_assert(has_note(L.m, "1 <limit> element ignored"));
     cd_model_free(L.m);
 }
@@ -461,6 +497,7 @@ extern "C" Suite *suite_urdf(void)
     Suite *s = suite_create("urdf");
     TCase *tc = tcase_create("published");
     tcase_add_test(tc, t_arm_loads);
+    tcase_add_test(tc, t_visuals_lenient);
     tcase_add_test(tc, t_transmission_joints);
     tcase_add_test(tc, t_xml_forms);
     tcase_add_test(tc, t_values_refused);
