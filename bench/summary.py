@@ -96,6 +96,12 @@ def main():
         ("bed boot", get(d, "bed.json", "boot_s"), "s", "", None),
         ("bed 8 kHz loop wake-up p99", get(d, "bed.json", "live_loop_in_bed", "wake_p99_us"), "us", "", None),
         ("replayer pacing late p99 (dry run)", get(d, "replay_pacing.json", "late_p99_us"), "us", "", None),
+        ("contactd-export --mcap, 30 s log", get(d, "export.json", "mcap", "x_real_time"), "x real time", ">= 50",
+         lambda v: v >= 50),
+        ("  its CPU time", get(d, "export.json", "mcap", "cpu_s"), "s", "", None),
+        ("contactd-view --live: residuals taken", get(d, "view_live.json", "view", "share", "residual"), "", "", None),
+        ("contactd-view --live: contacts, status taken", get(d, "view_live.json", "view", "share_min_contacts_status"),
+         "", ">= 0.99", lambda v: v >= 0.99),
     ]
     m = machine()
     print(f"bench summary ({m['cpu']}, {m['cores']} cores), from {d}/")

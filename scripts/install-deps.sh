@@ -59,6 +59,8 @@ done
 # contactd-export: Foxglove's protobuf schemas and the MCAP protobuf writer.
 "$PY" -c "import foxglove_schemas_protobuf" 2>/dev/null || pymissing+=("foxglove-schemas-protobuf")
 "$PY" -c "import mcap_protobuf" 2>/dev/null || pymissing+=("mcap-protobuf-support")
+# contactd-export --rrd: the Rerun SDK, pinned (its recordings' format follows its version).
+"$PY" -c "import rerun, sys; sys.exit(rerun.__version__ != '0.41.0')" 2>/dev/null || pymissing+=("rerun-sdk==0.41.0")
 if [ ${#pymissing[@]} -gt 0 ]; then
   echo "install-deps: pip installing ${pymissing[*]} for $PY"
   "$PY" -m pip install -q --disable-pip-version-check "${pymissing[@]}" 2>/dev/null ||
