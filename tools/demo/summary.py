@@ -32,88 +32,63 @@ import os
 import sys
 
 HERE = os.path.dirname(os.path.abspath(__file__))
-REPO = os.path.dirname(os.path.dirname(HERE))
-sys.path.insert(0, os.path.join(REPO, "build", "gen", "python"))
+sys.path.insert(0, os.path.join(os.path.dirname(HERE), "common"))
+from contactd_tools import REPO, lcmlog  # noqa: E402
+from contactd_tools import messages as cm  # noqa: E402
+from contactd_tools import model as cdmodel  # noqa: E402
 
-import lcm  # noqa: E402
-from contactd import contacts_t, status_t  # noqa: E402
+contacts_t, status_t = cm.contacts_t, cm.status_t
 
 
-def thresholds(config):
-    """Per-segment (force_on, moment_on), the defaults, channel names, and what
-    the moment reference needs: the URDF and each sensor's joint."""
-    on = {}
-    default = (10.0, 3.0)
-    names = {"status": "CONTACTD_STATUS", "contacts": "CONTACTD_CONTACTS"}
-    urdf, sensor_joint = None, {}
-    if config and os.path.exists(config):
-        import yaml
-        with open(config) as fh:
-            doc = yaml.safe_load(fh) or {}
-        c = doc.get("contact") or {}
-        d = c.get("defaults") or {}
-        default = (float(d.get("force_on", default[0])), float(d.get("moment_on", default[1])))
-        for seg, v in (c.get("segments") or {}).items():
-            if isinstance(v, dict):
-                on[seg] = (float(v.get("force_on", default[0])), float(v.get("moment_on", default[1])))
-        ch = (doc.get("lcm") or {}).get("channels") or {}
-        names = {k: ch.get(k, v) for k, v in names.items()}
-        model = doc.get("model") or {}
-        u = model.get("urdf")
-        if u:
-            urdf = u if os.path.isabs(u) else os.path.join(os.path.dirname(os.path.abspath(config)), u)
-        for sdef in model.get("sensors") or []:
-            if isinstance(sdef, dict) and "name" in sdef and "joint" in sdef:
-                sensor_joint[sdef["name"]] = sdef["joint"]
-    return on, default, names, urdf, sensor_joint
+def messages(path, cls):
+    """The cls messages of an LCM log, in log order (the damaged skipped)."""
+    log = lcmlog.Log(path)
+    out = [m for m in (cm.decode(cls, log.data(i)) for i in log.events_of(cls)) if m is not None]
+    log.close()
+    return out
+
+
+def thresholds(path):
+    """Per-segment (force_on, moment_on) in force at the start of the log:
+    the first status message's (what the daemon read from its
+    configuration, the same for every program)."""
+    for s in messages(path, status_t):
+        return {n: (s.force_on[i], s.moment_on[i]) for i, n in enumerate(s.segment_names)}
+    return {}
 
 
 class SensorOrigins:
-    """Base-frame origin of a sensor's frame (its fixed joint's child link) at q."""
+    """Base-frame origin of a sensor's frame (its joint's child link) at q,
+    by the tools' one forward kinematics (contactd_tools.model)."""
 
-    def __init__(self, urdf, sensor_joint, joint_names):
-        sys.path.insert(0, os.path.join(REPO, "tools", "plots"))
-        import contactd_plots as cp
-        self.cp = cp
-        self.model = cp.urdf_joints(urdf)
-        child = {j[0]: j[3] for j in self.model[0]}
-        self.link = {s: child.get(j) for s, j in sensor_joint.items()}
+    def __init__(self, model, joint_names):
+        self.model = model
+        self.link = {s["name"]: s["link"] for s in model.segments}
         self.joint_names = joint_names
 
     def at(self, sensor, q):
         if self.link.get(sensor) is None:
             return None
-        origins, _ = self.cp.link_origins(self.model, dict(zip(self.joint_names, q)))
-        return origins.get(self.link[sensor])
+        return self.model.poses(dict(zip(self.joint_names, q)))[self.link[sensor]][1]
 
 
-def running_tick(path, channel="CONTACTD_STATUS"):
+def running_tick(path):
     """Tick of the first transition into RUNNING in an LCM log, or None."""
-    log = lcm.EventLog(path, "r")
-    t = None
-    for ev in log:
-        if ev.channel == channel:
-            s = status_t.decode(ev.data)
-            if s.state == status_t.STATE_RUNNING:
-                t = s.transition_tick
-                break
-    log.close()
-    return t
+    for s in messages(path, status_t):
+        if s.state == status_t.STATE_RUNNING:
+            return s.transition_tick
+    return None
 
 
 # contact_t flags worth a note in the table (raised at least once in the episode)
 FLAG_NOTES = [(2, "not_pure_force"), (4, "line_misses"), (8, "link_mismatch"), (64, "grazing")]
 
 
-def live_health(path, timing, channel):
+def live_health(path, timing):
     """Did the live run keep its 8 kHz and did the replayer keep its pace?
     From the daemon's last status in the log and contactd-replay's report."""
-    last = None
-    log = lcm.EventLog(path, "r")
-    for ev in log:
-        if ev.channel == channel:
-            last = status_t.decode(ev.data)
-    log.close()
+    sts = messages(path, status_t)
+    last = sts[-1] if sts else None
     rep = {}
     if timing and os.path.exists(timing):
         with open(timing) as fh:
@@ -168,7 +143,12 @@ def main():
     ap.add_argument("--timing", help="contactd-replay's --json report: judge the live run's health")
     a = ap.parse_args()
 
-    on, on_default, ch, urdf, sensor_joint = thresholds(a.config)
+    try:
+        model = cdmodel.load(a.config)
+        on = thresholds(a.log)
+    except (cdmodel.ModelError, lcmlog.LogError) as e:
+        sys.exit(f"summary: {e}")
+    on_default = (float("inf"), float("inf"))
     with open(os.path.join(a.scenario, "meta.json")) as fh:
         meta = json.load(fh)
     forces = {f["name"]: dict(f) for f in meta.get("forces", [])}
@@ -184,8 +164,8 @@ def main():
             f = math.sqrt(sum(x * x for x in c["force_base"]))
             truth.setdefault(c["name"], {})[row["k"]] = (c["point_base"], f)
     origins = None
-    if rows_by_k and urdf and os.path.exists(urdf) and sensor_joint:
-        origins = SensorOrigins(urdf, sensor_joint, meta.get("joints", []))
+    if rows_by_k:
+        origins = SensorOrigins(model, meta.get("joints", []))
 
     def trips(seg, k, fmag, thr):
         """Would the true wrench on seg at tick k trip the detector?"""
@@ -215,12 +195,8 @@ def main():
 
     # contactd's episodes, keyed by (segment, onset tick)
     eps = {}
-    log = lcm.EventLog(a.log, "r")
     nmsg = 0
-    for ev in log:
-        if ev.channel != ch["contacts"]:
-            continue
-        m = contacts_t.decode(ev.data)
+    for m in messages(a.log, contacts_t):
         nmsg += 1
         for c in m.contacts:
             e = eps.setdefault((c.segment, c.onset_tick), {"segment": c.segment, "onset": c.onset_tick,
@@ -234,7 +210,6 @@ def main():
                 e["checked"][c.link] = (n_chk + 1, n_flag + (1 if c.flags & 8 else 0))
             if c.flags & 1:
                 e["samples"].append((m.tick + a.offset, list(c.point_base)))
-    log.close()
 
     used = set()
     rows = []
@@ -271,7 +246,7 @@ def main():
     false_pos = [{"segment": e["segment"], "onset_tick_sim": e["onset"] + a.offset,
                   "links": sorted(e["links"])} for key, e in eps.items() if key not in used]
 
-    health = live_health(a.log, a.timing, ch["status"]) if a.timing else None
+    health = live_health(a.log, a.timing) if a.timing else None
     if health is not None and not health["ok"]:
         # A loop that overran cannot be aligned with the simulation by tick, so
         # a truth table would be noise: say what was seen instead.

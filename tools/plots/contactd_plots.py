@@ -10,70 +10,74 @@
   summary.json        what was read: message counts, time span, contact episodes
 
   contactd_plots.py LOG [--out DIR] [--config rig.yaml] [--truth truth.jsonl]
-                    [--status-channel C] [--residual-channel C] [--contacts-channel C]
 
-Times are the messages' own utime (tick time: the log's time in replay mode),
-in seconds from the first residual.
+The robot is the model as contactd loads the configuration (`contactd-model
+info`), the segment colours those of every picture the tools make
+(contactd-view, the MCAP, the Rerun recording); messages are known by their
+type, whatever their channel. Times are the messages' own utime (tick time:
+the log's time in replay mode), in seconds from the first residual.
 """
 import argparse
 import json
 import math
 import os
 import sys
-import xml.etree.ElementTree as ET
 
 HERE = os.path.dirname(os.path.abspath(__file__))
-REPO = os.path.dirname(os.path.dirname(HERE))
-sys.path.insert(0, os.path.join(REPO, "build", "gen", "python"))
+sys.path.insert(0, os.path.join(os.path.dirname(HERE), "common"))
+from contactd_tools import REPO, lcmlog  # noqa: E402
+from contactd_tools import messages as cm  # noqa: E402
+from contactd_tools import model as cdmodel  # noqa: E402
 
 import numpy as np  # noqa: E402
 import matplotlib  # noqa: E402
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
-import lcm  # noqa: E402
-from contactd import contacts_t, residual_t, status_t  # noqa: E402
 
-SEG_COLORS = ["tab:blue", "tab:orange", "tab:green", "tab:red", "tab:purple", "tab:brown"]
-
-
-def lcm_channels(config):
-    """(status, residual, contacts) channel names from the configuration's lcm: section."""
-    names = {"status": "CONTACTD_STATUS", "residual": "CONTACTD_RESIDUAL", "contacts": "CONTACTD_CONTACTS"}
-    urdf = None
-    if config and os.path.exists(config):
-        import yaml
-        with open(config) as fh:
-            doc = yaml.safe_load(fh) or {}
-        sec = doc.get("lcm") or {}
-        chans = sec.get("channels") or {}
-        for k in names:
-            names[k] = chans.get(k) or sec.get(k + "_channel") or names[k]
-        u = (doc.get("model") or {}).get("urdf")
-        if u:
-            urdf = u if os.path.isabs(u) else os.path.join(os.path.dirname(os.path.abspath(config)), u)
-    return names, urdf
+MAX_POINTS = 6000      # residuals plotted (lines of more points than pixels only cost time)
+FORCE_SCALE = 0.01     # m of arrow per N in contacts_robot.png
 
 
-def read_log(path, ch):
-    """Decodes the three kinds of message, in log order."""
-    res, con, sta = [], [], []
-    kinds = {ch["residual"]: (residual_t, res), ch["contacts"]: (contacts_t, con), ch["status"]: (status_t, sta)}
+class Msg:
+    """A decoded message's fields as attributes (the plots read them so)."""
+
+    def __init__(self, d):
+        self.__dict__.update(d)
+
+
+def read_log(path):
+    """(residuals sampled to at most MAX_POINTS and their total count,
+    contacts, status): contacts_t and status_t whole, residual_t read in
+    columns. Raises lcmlog.LogError with one line."""
+    log = lcmlog.Log(path)
+    ri = log.events_of(cm.residual_t)
     bad = 0
-    log = lcm.EventLog(path, "r")
-    for ev in log:
-        if ev.channel in kinds:
-            cls, out = kinds[ev.channel]
-            try:
-                out.append(cls.decode(ev.data))
-            except Exception:   # noqa: BLE001 - another type, or a damaged event
+    res = cm.columns(log, np.unique(np.r_[ri[:: max(1, len(ri) // MAX_POINTS)], ri[-1:]]), cm.residual_t)
+    bad += len(res["_bad"])
+    rows = []
+    T = len(res["_index"])
+    for i in range(T):
+        d = {}
+        for name in cm.residual_t.__slots__:
+            v = res[name]
+            d[name] = v[i].tolist() if isinstance(v, np.ndarray) and len(v) == T else v
+        rows.append(Msg(d))
+    out = {}
+    for kind, cls in (("contacts", cm.contacts_t), ("status", cm.status_t)):
+        out[kind] = []
+        for i in log.events_of(cls):
+            m = cm.decode(cls, log.data(i))
+            if m is None:
                 bad += 1
-                if bad == 1:
-                    print(f"contactd_plots: {path}: event {ev.eventnum} on {ev.channel} is not a valid "
-                          f"{cls.__name__}: skipped (and any others, counted)", file=sys.stderr)
-    log.close()
+            else:
+                out[kind].append(m)
     if bad:
-        print(f"contactd_plots: {path}: {bad} events skipped", file=sys.stderr)
-    return res, con, sta
+        print(f"contactd_plots: {path}: {bad} events are not valid contactd messages: skipped", file=sys.stderr)
+    if log.problems():
+        print(f"contactd_plots: {path}: {log.problems()}", file=sys.stderr)
+    n = len(ri)
+    log.close()
+    return rows, n, out["contacts"], out["status"]
 
 
 def episodes(con, t0):
@@ -117,73 +121,6 @@ def read_truth(path):
     return rows
 
 
-# ---- robot kinematics from the URDF (for the "on the robot" picture) ----
-
-def rpy_matrix(r, p, y):
-    cr, sr, cp, sp, cy, sy = math.cos(r), math.sin(r), math.cos(p), math.sin(p), math.cos(y), math.sin(y)
-    return np.array([[cy * cp, cy * sp * sr - sy * cr, cy * sp * cr + sy * sr],
-                     [sy * cp, sy * sp * sr + cy * cr, sy * sp * cr - cy * sr],
-                     [-sp, cp * sr, cp * cr]])
-
-
-def axis_angle(axis, a):
-    x, y, z = axis / np.linalg.norm(axis)
-    c, s, v = math.cos(a), math.sin(a), 1 - math.cos(a)
-    return np.array([[c + x * x * v, x * y * v - z * s, x * z * v + y * s],
-                     [y * x * v + z * s, c + y * y * v, y * z * v - x * s],
-                     [z * x * v - y * s, z * y * v + x * s, c + z * z * v]])
-
-
-def urdf_joints(urdf):
-    """The URDF's joints: (name, type, parent, child, xyz, R0, axis), and its root links."""
-    root = ET.parse(urdf).getroot()
-    joints = []
-    children = set()
-    for j in root.findall("joint"):
-        o = j.find("origin")
-        xyz = [float(v) for v in (o.get("xyz", "0 0 0") if o is not None else "0 0 0").split()]
-        rpy = [float(v) for v in (o.get("rpy", "0 0 0") if o is not None else "0 0 0").split()]
-        ax = j.find("axis")
-        axis = np.array([float(v) for v in (ax.get("xyz") if ax is not None else "1 0 0").split()])
-        joints.append((j.get("name"), j.get("type"), j.find("parent").get("link"), j.find("child").get("link"),
-                       np.array(xyz), rpy_matrix(*rpy), axis))
-        children.add(j.find("child").get("link"))
-    roots = [ln.get("name") for ln in root.findall("link") if ln.get("name") not in children]
-    return joints, roots
-
-
-def link_origins(model, q_by_name):
-    """Base-frame origin of every link at joint values q_by_name (others 0),
-    and the (parent, child) link pairs."""
-    joints, roots = model
-    pose = {r: (np.eye(3), np.zeros(3)) for r in roots}
-    pending = list(joints)
-    while pending:
-        rest = []
-        for (name, typ, parent, child, xyz, R0, axis) in pending:
-            if parent not in pose:
-                rest.append((name, typ, parent, child, xyz, R0, axis))
-                continue
-            Rp, pp = pose[parent]
-            R = Rp @ R0
-            p = pp + Rp @ xyz
-            qv = q_by_name.get(name, 0.0)
-            if typ in ("revolute", "continuous"):
-                R = R @ axis_angle(axis, qv)
-            elif typ == "prismatic":
-                p = p + R @ (axis / np.linalg.norm(axis)) * qv
-            pose[child] = (R, p)
-        if len(rest) == len(pending):
-            break
-        pending = rest
-    edges = [(parent, child) for (_, _, parent, child, _, _, _) in joints if parent in pose and child in pose]
-    return {k: v[1] for k, v in pose.items()}, edges
-
-
-def urdf_link_origins(urdf, q_by_name):
-    return link_origins(urdf_joints(urdf), q_by_name)
-
-
 # ---- figures ----
 
 def truth_wrenches(truth, res):
@@ -213,8 +150,9 @@ def plot_residuals(res, t, out, truth_w=None):
     R = np.array([m.joint_residual for m in res])
     for j in range(res[0].njoints):
         aj.plot(t, R[:, j], lw=0.8, label=res[0].joint_names[j])
-    aj.set_ylabel("joint residual (Nm)")
-    aj.legend(ncol=7, fontsize=7, loc="upper right")
+    aj.set_ylabel("joint residual (N·m)")
+    # legends beside the axes: never over a curve
+    aj.legend(fontsize=7, loc="upper left", bbox_to_anchor=(1.005, 1.0), borderaxespad=0)
     aj.grid(alpha=0.3)
     W = np.array([m.residual_base for m in res])  # ticks x sensors x 6
     for s in range(ns):
@@ -228,10 +166,10 @@ def plot_residuals(res, t, out, truth_w=None):
                 axes[1 + s, 0].plot(tt, TW[:, c], "k--", lw=0.6, label="truth" if c == 0 else None)
                 axes[1 + s, 1].plot(tt, TW[:, 3 + c], "k--", lw=0.6, label="truth" if c == 0 else None)
         axes[1 + s, 0].set_ylabel(f"{name}\nforce (N)")
-        axes[1 + s, 1].set_ylabel("moment (Nm)")
+        axes[1 + s, 1].set_ylabel("moment (N·m)")
         for a in axes[1 + s]:
             a.grid(alpha=0.3)
-            a.legend(fontsize=7, loc="upper right")
+            a.legend(fontsize=7, loc="upper left", bbox_to_anchor=(1.005, 1.0), borderaxespad=0)
     axes[-1, 0].set_xlabel("t (s)")
     axes[-1, 1].set_xlabel("t (s)")
     fig.suptitle("contactd residuals (F/T residuals in the base frame%s)"
@@ -250,10 +188,10 @@ def plot_wrenches(res, t, out):
             axes[s, 0].plot(t, W[:, s, c], lw=0.8, label="f" + lab)
             axes[s, 1].plot(t, W[:, s, 3 + c], lw=0.8, label="m" + lab)
         axes[s, 0].set_ylabel(f"{res[0].sensor_names[s]}\nforce (N)")
-        axes[s, 1].set_ylabel("moment (Nm)")
+        axes[s, 1].set_ylabel("moment (N·m)")
         for a in axes[s]:
             a.grid(alpha=0.3)
-            a.legend(fontsize=7, loc="upper right")
+            a.legend(fontsize=7, loc="upper left", bbox_to_anchor=(1.005, 1.0), borderaxespad=0)
     axes[-1, 0].set_xlabel("t (s)")
     axes[-1, 1].set_xlabel("t (s)")
     fig.suptitle("measured F/T wrenches (sensor frame, observer convention)")
@@ -282,13 +220,13 @@ def truth_series(truth, t0):
 
 def legend(ax, **kw):
     if ax.get_legend_handles_labels()[0]:
-        ax.legend(fontsize=8, loc="upper right", **kw)
+        ax.legend(fontsize=8, loc="upper left", bbox_to_anchor=(1.005, 1.0), borderaxespad=0, **kw)
 
 
-def plot_contacts_time(con, t0, segments, truth_pts, out):
+def plot_contacts_time(con, t0, duration, model, truth_pts, out):
     fig, axes = plt.subplots(4, 1, figsize=(11, 9), sharex=True)
-    for si, seg in enumerate(segments):
-        col = SEG_COLORS[si % len(SEG_COLORS)]
+    for seg in [s["name"] for s in model.segments]:
+        col = model.colors[seg]
         ts, P, F = [], [], []
         for m in con:
             for k in m.contacts:
@@ -317,15 +255,16 @@ def plot_contacts_time(con, t0, segments, truth_pts, out):
     axes[3].set_xlabel("t (s)")
     axes[3].grid(alpha=0.3)
     legend(axes[3])
-    if not con:
+    if not any(m.contacts for m in con):
         axes[0].text(0.5, 0.5, "no contacts in this log", transform=axes[0].transAxes, ha="center")
+    axes[3].set_xlim(0, max(duration, 1e-3))     # the whole log, from its first residual
     fig.suptitle("contacts over time (base frame)")
     fig.tight_layout()
     fig.savefig(out, dpi=90)
     plt.close(fig)
 
 
-def plot_contacts_robot(res, con, t0, eps, urdf, truth_pts, out):
+def plot_contacts_robot(res, con, t0, eps, model, truth_pts, out):
     fig = plt.figure(figsize=(8, 8))
     ax = fig.add_subplot(projection="3d")
     # the configuration at the first contact (else at the log's middle)
@@ -334,29 +273,27 @@ def plot_contacts_robot(res, con, t0, eps, urdf, truth_pts, out):
     if when is not None:
         ri = min(range(len(res)), key=lambda i: abs((res[i].utime - t0) * 1e-6 - when))
     m = res[ri]
-    if urdf and os.path.exists(urdf):
-        origins, edges = urdf_link_origins(urdf, dict(zip(m.joint_names, m.q)))
-        for a, b in edges:
-            pa, pb = origins[a], origins[b]
-            ax.plot([pa[0], pb[0]], [pa[1], pb[1]], [pa[2], pb[2]], "-", color="0.4", lw=3)
-        O = np.array(list(origins.values()))
-        ax.scatter(O[:, 0], O[:, 1], O[:, 2], s=8, color="0.2")
-    segs = sorted({e["segment"] for e in eps})
+    poses = model.poses(dict(zip(m.joint_names, m.q)))
+    for j in model.tree:     # the kinematic tree, each link in its segment's colour
+        pa, pb = poses[j.parent][1], poses[j.child][1]
+        seg = model.link_segment.get(j.child)
+        col = cdmodel.colors.tint(model.colors[seg]) if seg else cdmodel.colors.NO_SEGMENT
+        ax.plot([pa[0], pb[0]], [pa[1], pb[1]], [pa[2], pb[2]], "-", color=col, lw=4, solid_capstyle="round")
+    O = np.array([p for _, p in poses.values()])
+    ax.scatter(O[:, 0], O[:, 1], O[:, 2], s=6, color="0.3")
     for m2 in con[:: max(1, len(con) // 400)]:
         for k in m2.contacts:
             if not k.flags & 1:
                 continue
-            col = SEG_COLORS[segs.index(k.segment) % len(SEG_COLORS)]
             p = np.array(k.point_base)
-            ax.scatter([p[0]], [p[1]], [p[2]], s=6, color=col)
+            ax.scatter([p[0]], [p[1]], [p[2]], s=6, color=model.colors.get(k.segment, "k"))
     for e in eps:
         if e["mean_point_base"] is None:
             continue
-        col = SEG_COLORS[segs.index(e["segment"]) % len(SEG_COLORS)]
         p = np.array(e["mean_point_base"])
-        ax.scatter([p[0]], [p[1]], [p[2]], s=60, color=col, edgecolor="k",
+        ax.scatter([p[0]], [p[1]], [p[2]], s=60, color=model.colors.get(e["segment"], "k"), edgecolor="k",
                    label=f"{e['segment']} / {e['link'] or '?'} ({e['max_force']:.0f} N max)")
-    # force directions of the last localized message of each episode
+    # force of the last localized message of each episode, to scale, pointing at the point
     last = {}
     for m2 in con:
         for k in m2.contacts:
@@ -364,9 +301,8 @@ def plot_contacts_robot(res, con, t0, eps, urdf, truth_pts, out):
                 last[(k.segment, k.onset_tick)] = k
     for k in last.values():
         f = np.array(k.force_base)
-        n = np.linalg.norm(f)
-        if n > 0:
-            d = -0.15 * f / n    # drawn from outside, pointing at the point
+        if np.linalg.norm(f) > 0:
+            d = -FORCE_SCALE * f
             p = np.array(k.point_base)
             ax.quiver(p[0] + d[0], p[1] + d[1], p[2] + d[2], -d[0], -d[1], -d[2], color="k", lw=1)
     if truth_pts:
@@ -385,6 +321,10 @@ def plot_contacts_robot(res, con, t0, eps, urdf, truth_pts, out):
     ax.set_xlim3d(c[0] - r, c[0] + r)
     ax.set_ylim3d(c[1] - r, c[1] + r)
     ax.set_zlim3d(max(0, c[2] - r) if c[2] - r > -0.2 else c[2] - r, c[2] + r)
+    # the force scale: a 10 N arrow in a corner of the box
+    x0, y0, z0 = c[0] - 0.9 * r, c[1] - 0.9 * r, max(0, c[2] - r) + 0.05 * r
+    ax.quiver(x0, y0, z0, 10 * FORCE_SCALE, 0, 0, color="k", lw=1)
+    ax.text(x0, y0, z0 + 0.04 * r, f"10 N (arrows: {FORCE_SCALE * 1000:.0f} mm per N)", fontsize=7)
     if eps or truth_pts:
         ax.legend(fontsize=8, loc="upper left")
     ax.set_title(f"contacts on the robot (q at t = {(m.utime - t0) * 1e-6:.2f} s)")
@@ -393,62 +333,56 @@ def plot_contacts_robot(res, con, t0, eps, urdf, truth_pts, out):
     plt.close(fig)
 
 
+def die(msg):
+    print(f"contactd_plots: {msg}", file=sys.stderr)
+    sys.exit(1)
+
+
 def main():
     ap = argparse.ArgumentParser(description="plots from a contactd LCM log")
     ap.add_argument("log")
     ap.add_argument("--out", default="build/plots")
     ap.add_argument("--config", default=os.environ.get("CONTACTD_CONFIG") or os.path.join(REPO, "config", "rig.yaml"))
-    ap.add_argument("--urdf", help="robot model for contacts_robot.png (default: the configuration's)")
     ap.add_argument("--truth", help="simulator ground truth (JSON lines)")
-    ap.add_argument("--status-channel")
-    ap.add_argument("--residual-channel")
-    ap.add_argument("--contacts-channel")
     a = ap.parse_args()
-
-    if not os.path.exists(a.config) and (a.config != os.path.join(REPO, "config", "rig.yaml")):
-        sys.exit(f"contactd_plots: {a.config}: no such configuration file")
-    ch, urdf = lcm_channels(a.config)
-    for k in ch:
-        v = getattr(a, k + "_channel")
-        if v:
-            ch[k] = v
-    urdf = a.urdf or urdf
-    if not os.path.exists(a.log):
-        sys.exit(f"contactd_plots: {a.log}: no such file")
-    res, con, sta = read_log(a.log, ch)
-    full_count = len(res)
+    try:
+        model = cdmodel.load(a.config)
+    except cdmodel.ModelError as e:
+        die(str(e))
+    try:
+        res, full_count, con, sta = read_log(a.log)
+    except lcmlog.LogError as e:
+        die(str(e))
     if not res:
-        sys.exit(f"contactd_plots: {a.log}: no residual_t messages on channel {ch['residual']} "
-                 f"({len(con)} contacts, {len(sta)} status messages)")
+        die(f"{a.log}: no residual_t messages ({len(con)} contacts, {len(sta)} status messages)")
     os.makedirs(a.out, exist_ok=True)
     t0 = res[0].utime
     eps = episodes(con, t0)
     first_tick, last_tick = res[0].tick, res[-1].tick
     duration = (res[-1].utime - t0) * 1e-6
-    # Lines of more points than pixels only cost time: plot at most ~6000
-    # residuals (the summary still counts every message).
-    res = res[:: max(1, len(res) // 6000)]
     t = (np.array([m.utime for m in res], dtype=np.int64) - t0) * 1e-6
-    truth = read_truth(a.truth) if a.truth else []
+    try:
+        truth = read_truth(a.truth) if a.truth else []
+    except (OSError, ValueError) as e:
+        die(f"{a.truth}: not the simulator's truth (JSON lines): {e}")
     truth_pts = truth_series(truth, t0)
     truth_w = truth_wrenches(truth, res) if truth else None
-    segs = sorted({e["segment"] for e in eps})
     files = []
     for name, fn in (("residuals.png", lambda p: plot_residuals(res, t, p, truth_w)),
                      ("wrenches.png", lambda p: plot_wrenches(res, t, p)),
-                     ("contacts_time.png", lambda p: plot_contacts_time(con, t0, segs, truth_pts, p)),
-                     ("contacts_robot.png", lambda p: plot_contacts_robot(res, con, t0, eps, urdf, truth_pts, p))):
+                     ("contacts_time.png", lambda p: plot_contacts_time(con, t0, duration, model, truth_pts, p)),
+                     ("contacts_robot.png", lambda p: plot_contacts_robot(res, con, t0, eps, model, truth_pts, p))):
         p = os.path.join(a.out, name)
         fn(p)
         files.append(p)
     summary = {
         "log": a.log,
-        "channels": ch,
         "residual": {"count": full_count, "first_tick": first_tick, "last_tick": last_tick,
                      "duration_s": duration, "joints": list(res[0].joint_names),
                      "sensors": list(res[0].sensor_names)},
         "contacts": {"messages": len(con), "episodes": eps},
         "status": {"count": len(sta), "last_state": sta[-1].state_name if sta else None},
+        "segment_colors": model.colors,
         "files": files,
     }
     with open(os.path.join(a.out, "summary.json"), "w") as fh:

@@ -43,17 +43,20 @@ view.terminate()
 logger.terminate()
 view.wait(10)
 logger.wait(10)
-played = {"residual": 0, "contacts": 0, "status": 0}
+played = {"residual": 0, "contacts": 0, "status": 0, "events": 0}
 import lcm  # noqa: E402
 for ev in lcm.EventLog(log, "r"):
-    k = {"CONTACTD_RESIDUAL": "residual", "CONTACTD_CONTACTS": "contacts", "CONTACTD_STATUS": "status"}.get(ev.channel)
+    k = {"CONTACTD_RESIDUAL": "residual", "CONTACTD_CONTACTS": "contacts", "CONTACTD_STATUS": "status",
+         "CONTACTD_EVENTS": "events"}.get(ev.channel)
     if k:
         played[k] += 1
 recorded = sum(1 for _ in lcm.EventLog(rec, "r"))
 cpu = {k: c1[k] - c0[k] for k in c0}
 model = open("/proc/cpuinfo").read().split("model name")[1].split(":", 1)[1].split("\n")[0].strip()
+share = {k: state["received"].get(k, 0) / played[k] if played.get(k) else None for k in played}
 res = {"cpu": model, "played_messages": played, "played_wall_s": wall,
        "view": {"cpu_s": cpu["view"], "core_share": cpu["view"] / wall, "received": state["received"],
+                "share": share, "share_min_contacts_status": min(share["contacts"], share["status"]),
                 "batches_sent": state["batches_sent"]},
        "lcm_logger": {"cpu_s": cpu["logger"], "core_share": cpu["logger"] / wall, "recorded": recorded},
        "view_over_logger_cpu": cpu["view"] / cpu["logger"] if cpu["logger"] > 0 else None}
@@ -61,8 +64,9 @@ json.dump(res, open(out, "w"), indent=1)
 tot = sum(played.values())
 print(f"view live: {tot} messages played in {wall:.2f} s ({played['residual']} residuals at "
       f"{played['residual'] / wall:.0f}/s) on {model}")
-print(f"  contactd-view --live: {cpu['view']:.2f} s CPU ({100 * cpu['view'] / wall:.0f}% of a core), received "
-      f"{sum(state['received'].values())} of {tot}, sent {state['batches_sent']} batches to one page")
+print(f"  contactd-view --live: {cpu['view']:.2f} s CPU ({100 * cpu['view'] / wall:.0f}% of a core), took "
+      + ", ".join(f"{state['received'].get(k, 0)} of {played[k]} {k}" for k in played)
+      + f"; sent {state['batches_sent']} batches to one page")
 print(f"  lcm-logger:           {cpu['logger']:.2f} s CPU ({100 * cpu['logger'] / wall:.0f}% of a core), recorded "
       f"{recorded} of {tot}")
 print(f"  ratio view / lcm-logger CPU: {res['view_over_logger_cpu']:.2f}" if res["view_over_logger_cpu"] else "")

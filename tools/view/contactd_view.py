@@ -4,22 +4,26 @@
   contactd-view LOG.lcm            a recorded log, with a time slider and playback
   contactd-view --live             what the daemon publishes now (LCM)
 
-Options: --config FILE (URL, channels, URDF and sensors; default
-$CONTACTD_CONFIG, else config/rig.yaml), --url URL, --port N (0: any free
-port; default 8077), --host ADDR (default 127.0.0.1: only this machine),
---rate HZ (live batches sent to the browser, default 30), --open (start
-this machine's web browser on the page), --package-path
-DIR[:DIR] (where package:// meshes of the URDF are looked for; default
-$ROS_PACKAGE_PATH).
+Options: --config FILE (the robot, and live the LCM URL and channels;
+default $CONTACTD_CONFIG, else config/rig.yaml), --url URL, --port N (0: any
+free port; default 8077), --host ADDR (default 127.0.0.1: only this
+machine), --rate HZ (live batches sent to the browser, default 30), --open
+(start this machine's web browser on the page).
+
+The robot is the model as contactd loads it (`contactd-model info`: the
+URDF with what the configuration adds, sensors declared with `between:`
+included), the LCM settings the daemon's own reading (`contactd --check
+--json`); the server reads neither the YAML nor the URDF itself.
 
 It prints the address to open, then serves until interrupted. Everything the
 page loads comes from this server: the page, three.js, urdf-loader and uPlot
-(installed by scripts/install-deps.sh into build/view/node_modules), the URDF
-and its meshes. Live, it is an ordinary LCM subscriber: it keeps the newest
-residual and contacts message and decodes at most 100 per second of each, so
-8 kHz residuals cost it little and the daemon nothing.
+(installed by scripts/install-deps.sh into build/view/node_modules), the
+robot's description and its meshes. Live, it is an ordinary LCM subscriber:
+it keeps the newest residual and contacts message and decodes at most 100
+per second of each, so 8 kHz residuals cost it little and the daemon nothing.
 """
 import argparse
+import gzip
 import json
 import mimetypes
 import os
@@ -32,10 +36,12 @@ from http.server import BaseHTTPRequestHandler, ThreadingHTTPServer
 
 HERE = os.path.dirname(os.path.abspath(__file__))
 sys.path.insert(0, HERE)
-import frames as fr  # noqa: E402
-import rigmodel  # noqa: E402
+sys.path.insert(0, os.path.join(os.path.dirname(HERE), "common"))
+from contactd_tools import REPO, daemon_config, lcmlog  # noqa: E402
+from contactd_tools import messages as fr  # noqa: E402
+from contactd_tools import model as rigmodel  # noqa: E402
+import logdoc  # noqa: E402
 
-REPO = fr.REPO
 WEB = os.path.join(HERE, "web")
 VENDOR_PACKAGES = ("three", "urdf-loader", "uplot")
 mimetypes.add_type("text/javascript", ".js")
@@ -61,28 +67,23 @@ def vendor_root():
     return os.environ.get("CONTACTD_VIEW_VENDOR") or os.path.join(REPO, "build", "view", "node_modules")
 
 
-class MeshResolver:
-    """package://PKG/REL (and plain relative paths) of the URDF's meshes,
-    looked for under the package path and beside the URDF; only meshes that
-    exist are offered to the page, so a URDF whose meshes are not shipped
-    shows its collision shapes without a single failed request."""
-
-    def __init__(self, urdf, package_path):
-        self.urdf_dir = os.path.dirname(os.path.abspath(urdf))
-        self.dirs = [d for d in (package_path or "").split(":") if d]
-
-    def find(self, name):
-        if name.startswith("package://"):
-            rel = name[len("package://"):]
-            for d in self.dirs:
-                p = os.path.join(d, rel)
-                if os.path.isfile(p):
-                    return p
-            return None
-        if name.startswith("file://"):
-            name = name[len("file://"):]
-        p = name if os.path.isabs(name) else os.path.join(self.urdf_dir, name)
-        return p if os.path.isfile(p) else None
+def live_frame(r, t0, model):
+    """The page's frame of one decoded residual message (live): the same
+    quantities as a row of logdoc's columns."""
+    import numpy as np
+    q = dict(zip(r["joint_names"], r["q"]))
+    poses = model.poses({k: (v if v is not None else float("nan")) for k, v in q.items()})
+    cols = {k: np.array([r[k]], dtype=float) for k in ("residual_base",)}
+    cols["sensor_names"], cols["sensor_valid"] = r["sensor_names"], np.array([r["sensor_valid"]], dtype=bool)
+    segw = {}
+    for name, w in fr.segment_wrench_columns(cols, model.segments).items():
+        at = poses[next(s["link"] for s in model.segments if s["name"] == name)][1]
+        ws = fr.at_point(w[0], at)
+        segw[name] = {"force": logdoc._list(ws[:3]), "moment": logdoc._list(ws[3:]), "at": logdoc._list(at)}
+    return {"t": (r["utime"] - t0) * 1e-6, "utime": r["utime"], "tick": r["tick"], "state": r["state"],
+            "q": r["q"], "joint_residual": r["joint_residual"], "joint_valid": r["joint_valid"],
+            "sensor_force": [x[:3] for x in r["residual_base"]], "sensor_valid": r["sensor_valid"],
+            "sensor_age_us": r["sensor_age_us"], "segment_wrench": segw}
 
 
 class Live:
@@ -91,14 +92,14 @@ class Live:
 
     KEEP_S = 0.01
 
-    def __init__(self, url, channels, segments):
+    def __init__(self, url, channels, model):
         import lcm
         self.lc = lcm.LCM(url)
-        self.channels, self.segments = channels, segments
+        self.channels, self.model = channels, model
         self.lock = threading.Lock()
-        self.received = {"residual": 0, "contacts": 0, "status": 0}
+        self.received = {"residual": 0, "contacts": 0, "status": 0, "events": 0}
         self.bad = 0    # datagrams on our channels that are not valid messages
-        self.pending_res, self.pending_con = [], []
+        self.pending_res, self.pending_con, self.pending_ev = [], [], []
         self.status_raw = None
         self.last_keep = {"residual": 0.0, "contacts": 0.0}
         self.last_con_len = -1
@@ -109,6 +110,8 @@ class Live:
         self.lc.subscribe(channels["residual"], self._on_residual)
         self.lc.subscribe(channels["contacts"], self._on_contacts)
         self.lc.subscribe(channels["status"], self._on_status)
+        if channels.get("events"):
+            self.lc.subscribe(channels["events"], self._on_event)
         self.thread = threading.Thread(target=self._run, daemon=True)
         self.thread.start()
 
@@ -142,16 +145,21 @@ class Live:
             self.received["status"] += 1
             self.status_raw = data
 
+    def _on_event(self, ch, data):
+        with self.lock:
+            self.received["events"] += 1
+            self.pending_ev.append(data)     # rare, and each one matters: every one kept
+
     def _run(self):
         while not self.stop:
             self.lc.handle_timeout(200)
 
     def take(self):
         """Decodes what arrived since the last call: (residual frames,
-        contacts messages, status or None)."""
+        contacts messages, status or None, events)."""
         with self.lock:
-            res, con, sta = self.pending_res, self.pending_con, self.status_raw
-            self.pending_res, self.pending_con, self.status_raw = [], [], None
+            res, con, sta, evs = self.pending_res, self.pending_con, self.status_raw, self.pending_ev
+            self.pending_res, self.pending_con, self.status_raw, self.pending_ev = [], [], None, []
         frames = []
         for d in res:
             r = fr.decode(fr.residual_t, d)
@@ -162,7 +170,7 @@ class Live:
             if self.t0 is None or r["utime"] < self.last_utime:
                 self.t0 = r["utime"]     # first message, or the daemon restarted: time starts over
             self.last_utime = r["utime"]
-            frames.append(fr.residual_frame(r, self.t0, self.segments))
+            frames.append(live_frame(r, self.t0, self.model))
         cons = []
         for d in con:
             m = fr.decode(fr.contacts_t, d)
@@ -180,6 +188,17 @@ class Live:
             else:
                 st = fr.to_dict(st)
                 st["t"] = (st["utime"] - self.t0) * 1e-6 if self.t0 is not None else 0.0
+        events = []
+        for d in evs:
+            m = fr.decode(fr.event_t, d)
+            if m is None:
+                self.bad += 1
+                continue
+            m = fr.to_dict(m)
+            m["t"] = (m["utime"] - self.t0) * 1e-6 if self.t0 is not None else 0.0
+            m["kind_name"] = fr.EVENT_KINDS.get(m["kind"], str(m["kind"]))
+            m["flag_names"] = fr.flag_names(m["flags"])
+            events.append(m)
         with self.lock:
             if frames:
                 self.latest["frame"] = frames[-1]
@@ -187,7 +206,7 @@ class Live:
                 self.latest["contacts"] = cons[-1]
             if st:
                 self.latest["status"] = st
-        return frames, cons, st
+        return frames, cons, st, events
 
 
 class Broadcaster:
@@ -205,12 +224,12 @@ class Broadcaster:
     def _run(self):
         while True:
             time.sleep(self.period)
-            frames, cons, st = self.live.take()
-            if not (frames or cons or st):
+            frames, cons, st, evs = self.live.take()
+            if not (frames or cons or st or evs):
                 continue
             with self.lock:
                 self.seq += 1
-                self.batch = json.dumps({"frames": frames, "contacts": cons, "status": st},
+                self.batch = json.dumps({"frames": frames, "contacts": cons, "status": st, "events": evs},
                                         separators=(",", ":"))
                 self.lock.notify_all()
 
@@ -228,11 +247,19 @@ class Handler(BaseHTTPRequestHandler):
     def log_message(self, fmt, *args):   # quiet: the page polls
         pass
 
-    def _send(self, code, body, ctype="application/json", cache=False):
+    def _send(self, code, body, ctype="application/json", cache=False, gzipped=None):
+        """gzipped: the body already compressed (the log document, the
+        meshes): sent as such to a browser that accepts gzip."""
         if isinstance(body, str):
             body = body.encode()
+        if gzipped is not None and "gzip" in (self.headers.get("Accept-Encoding") or ""):
+            body = gzipped
+        else:
+            gzipped = None
         self.send_response(code)
         self.send_header("Content-Type", ctype)
+        if gzipped is not None:
+            self.send_header("Content-Encoding", "gzip")
         self.send_header("Content-Length", str(len(body)))
         self.send_header("Cache-Control", "max-age=3600" if cache else "no-store")
         self.end_headers()
@@ -264,18 +291,22 @@ class Handler(BaseHTTPRequestHandler):
                 return self._send(404, "not a vendored package\n", "text/plain")
             return self._file(os.path.join(vendor_root(), p[len("/vendor/"):]), os.path.join(vendor_root(), pkg))
         if p == "/robot.urdf":
-            with open(app["urdf"], "rb") as fh:
-                return self._send(200, fh.read(), "application/xml")
+            return self._send(200, app["urdf_text"], "application/xml")
         if p.startswith("/mesh/"):
             f = app["meshes"].get(p[len("/mesh/"):])
             if f is None:
                 return self._send(404, "no such mesh\n", "text/plain")
-            with open(f, "rb") as fh:
-                return self._send(200, fh.read(), mimetypes.guess_type(f)[0] or "application/octet-stream", True)
+            body, gz = app["mesh_cache"].get(f, (None, None))
+            if body is None:
+                with open(f, "rb") as fh:
+                    body = fh.read()
+                gz = gzip.compress(body, 6)
+                app["mesh_cache"][f] = (body, gz)
+            return self._send(200, body, mimetypes.guess_type(f)[0] or "application/octet-stream", True, gz)
         if p == "/api/meta":
             return self._send(200, json.dumps(app["meta"]))
         if p == "/api/log" and app["log"] is not None:
-            return self._send(200, app["log_json"])
+            return self._send(200, app["log_json"], gzipped=app["log_gz"])
         if p == "/api/state":
             return self._send(200, json.dumps(app["state"]()))
         if p == "/api/live" and app["broadcaster"] is not None:
@@ -310,19 +341,37 @@ class Server(ThreadingHTTPServer):
     allow_reuse_address = True
 
 
-def mesh_table(rig, resolver):
-    """{served name: file} of the visual meshes that exist, and the page's
-    map from the URDF's filename to the served name."""
-    served, names = {}, {}
-    for s in rig.visual:
-        if s.kind != "mesh" or s.mesh in names:
-            continue
-        f = resolver.find(s.mesh)
-        if f:
+def mesh_table(model):
+    """{served name: file} of the meshes that exist (visual and collision),
+    and the URDF the page loads, whose mesh references are those served
+    names: only meshes that exist are offered, so a description whose
+    visual meshes are not installed shows its collision shapes without a
+    single failed request."""
+    served, by_file = {}, {}
+
+    def name(f):
+        if f not in by_file:
             key = f"{len(served)}/{os.path.basename(f)}"
             served[key] = f
-            names[s.mesh] = "/mesh/" + key
-    return served, names
+            by_file[f] = "/mesh/" + key
+        return by_file[f]
+    text = model.urdf_text(mesh_uri=lambda v: name(v["file"]) if v.get("file") else None,
+                           collision_uri=lambda s: name(s["file"]) if s.get("file") else None)
+    return served, text
+
+
+def page_meta(model):
+    """What the page needs to know about the robot beside its URDF."""
+    return {"root": model.root,
+            "segments": [{k: s[k] for k in ("name", "joint", "link", "links", "parent", "children", "color", "tint")}
+                         for s in model.segments],
+            "link_colors": {ln: (model.colors[model.link_segment[ln]] if ln in model.link_segment
+                                 else rigmodel.colors.NO_SEGMENT) for ln in model.links},
+            "link_tints": {ln: (rigmodel.colors.tint(model.colors[model.link_segment[ln]])
+                                if ln in model.link_segment else rigmodel.colors.NO_SEGMENT) for ln in model.links},
+            "no_segment_color": rigmodel.colors.NO_SEGMENT,
+            "visual_links": sorted(ln for ln, x in model.links.items()
+                                   if any(v["kind"] != "mesh" or v.get("file") for v in x.get("visuals", [])))}
 
 
 def main():
@@ -332,12 +381,10 @@ def main():
     ap.add_argument("--live", action="store_true", help="subscribe to the daemon's channels")
     ap.add_argument("--config", default=None)
     ap.add_argument("--url", help="LCM URL (default: the configuration's lcm.url)")
-    ap.add_argument("--urdf", help="robot model (default: the configuration's)")
     ap.add_argument("--host", default="127.0.0.1")
     ap.add_argument("--port", type=int, default=8077)
     ap.add_argument("--rate", type=float, default=30.0, help="live: batches per second to the page")
     ap.add_argument("--log-rate", type=float, default=100.0, help="log: residual frames per second kept")
-    ap.add_argument("--package-path", default=os.environ.get("ROS_PACKAGE_PATH", ""))
     ap.add_argument("--open", action="store_true", help="open the page in this machine's web browser")
     a = ap.parse_args()
     if bool(a.log) == bool(a.live):
@@ -345,47 +392,64 @@ def main():
     if a.rate <= 0 or a.log_rate <= 0:
         die("--rate and --log-rate must be positive", 2)
     config = a.config or default_config()
-    if a.config and not os.path.exists(a.config):
-        die(f"{a.config}: no such configuration file")
     try:
-        cfg, rig = rigmodel.load_rig(config, a.urdf)
-    except rigmodel.ConfigError as e:
+        model = rigmodel.load(config)
+    except rigmodel.ModelError as e:
         die(str(e))
-    urdf = rig.urdf
+    # The daemon's channels, when the configuration is a daemon's (a
+    # description alone, as in tests/published/, has none: a log's messages
+    # are then known by their type, and live needs one).
+    try:
+        daemon = daemon_config.load(config)
+    except daemon_config.DaemonConfigError as e:
+        daemon, daemon_why = None, str(e)
     vroot = vendor_root()
     for pkg in VENDOR_PACKAGES:
         if not os.path.isdir(os.path.join(vroot, pkg)):
             die(f"{os.path.join(vroot, pkg)} is missing: run scripts/install-deps.sh (installs the page's "
                 "libraries from npm)")
-    served, mesh_names = mesh_table(rig, MeshResolver(urdf, a.package_path))
-    meta = {"mode": "live" if a.live else "log", "channels": cfg["channels"], "config": config, "urdf": urdf,
-            "meshes": mesh_names, "flags": [[b, n] for b, n in fr.FLAGS], "states": fr.STATE_NAMES,
-            "rig": rig.meta(), "joint_names": cfg["joints"], "sensor_names": [x["name"] for x in cfg["sensors"]],
-            "locked": cfg["locked"]}
-    app = {"urdf": urdf, "meshes": served, "meta": meta, "log": None, "broadcaster": None}
+    served, urdf_text = mesh_table(model)
+    channels = daemon["lcm"]["channels"] if daemon else None
+    meta = {"mode": "live" if a.live else "log", "channels": channels, "config": os.path.basename(config),
+            "flags": [[b, n] for b, n in fr.FLAGS], "warn_flags": list(fr.WARN_FLAGS), "states": fr.STATE_NAMES,
+            "rig": page_meta(model), "joint_names": model.joints,
+            "sensor_names": [s["name"] for s in model.segments], "locked": model.locked}
+    app = {"urdf_text": urdf_text, "meshes": served, "mesh_cache": {}, "meta": meta, "log": None,
+           "broadcaster": None}
     if a.log:
-        if not os.path.exists(a.log):
-            die(f"{a.log}: no such file")
         try:
-            log = fr.LogReader(a.log, cfg["channels"], rig.segments, a.log_rate)
-        except IOError as e:
+            log = lcmlog.Log(a.log)
+            doc = logdoc.LogDocument(log, model, a.log_rate, channels)
+        except lcmlog.LogError as e:
             die(str(e))
-        if not log.frames:
-            die(f"{a.log}: no residual_t messages on {cfg['channels']['residual']} "
-                f"({log.counts['contacts']} contacts, {log.counts['status']} status messages)")
-        app["log"] = log
-        first = log.frames[0]
-        meta["joint_names"], meta["sensor_names"] = first.pop("joint_names"), first.pop("sensor_names")
-        app["log_json"] = json.dumps(log.document(), separators=(",", ":"))
-        meta["log"] = {"path": os.path.abspath(a.log), "duration": log.duration, "counts": log.counts}
-        app["state"] = lambda: {"mode": "log", "counts": log.counts, "frames": len(log.frames),
-                                "contacts": len(log.contacts), "status": len(log.status)}
-        what = f"{a.log}: {log.counts['residual']} residuals, {log.counts['contacts']} contacts, " \
-               f"{log.counts['status']} status messages over {log.duration:.2f} s"
+        if doc.frames is None:
+            die(f"{a.log}: no residual_t messages ({doc.counts['contacts']} contacts, {doc.counts['status']} "
+                "status messages)")
+        app["log"] = doc
+        meta["joint_names"], meta["sensor_names"] = doc.joint_names, doc.sensor_names
+        app["log_json"] = json.dumps(doc.document(), separators=(",", ":"))
+        app["log_gz"] = gzip.compress(app["log_json"].encode(), 6)
+        log.close()
+        meta["log"] = {"name": os.path.basename(a.log), "duration": doc.duration, "counts": doc.counts,
+                       "bytes": len(app["log_json"]), "bytes_gzip": len(app["log_gz"])}
+        app["state"] = lambda: {"mode": "log", "counts": doc.counts, "frames": len(doc.frames["t"]),
+                                "contacts": len(doc.contacts), "status": len(doc.status), "events": len(doc.events),
+                                "log_bytes": len(app["log_json"]), "log_bytes_gzip": len(app["log_gz"])}
+        what = f"{a.log}: {doc.counts['residual']} residuals, {doc.counts['contacts']} contacts, " \
+               f"{doc.counts['status']} status messages, {doc.counts['events']} events over {doc.duration:.2f} s" + \
+               (f" ({doc.problems})" if doc.problems else "")
     else:
-        url = a.url or cfg["url"]
+        if daemon is None and not a.url:
+            die(f"--live needs the daemon's configuration (its LCM URL and channels): {daemon_why}")
+        url = a.url or daemon["lcm"]["url"]
+        channels = channels or {"residual": "CONTACTD_RESIDUAL", "contacts": "CONTACTD_CONTACTS",
+                                "status": "CONTACTD_STATUS", "events": "CONTACTD_EVENTS"}
+        meta["channels"] = channels
+        # A receive buffer for 8 kHz residuals (a Python subscriber that
+        # waits for the GIL a few ms must not lose the status among them).
+        sub_url = url if "recv_buf_size" in url else url + ("&" if "?" in url else "?") + "recv_buf_size=4194304"
         try:
-            live = Live(url, cfg["channels"], rig.segments)
+            live = Live(sub_url, channels, model)
         except (IOError, OSError, RuntimeError) as e:
             die(f"cannot subscribe on {url}: {e}")
         app["broadcaster"] = Broadcaster(live, a.rate)

@@ -1,4 +1,4 @@
-# contactd-view (issue 18): the robot, its contacts and residuals in a web
+# contactd-view: the robot, its contacts and residuals in a web
 # browser, from an LCM log or live. Python (build/tools/python3) serves the
 # page; the page's libraries (three.js, urdf-loader, uPlot) and the browser
 # test's driver (playwright-core) come from npm at the versions of

@@ -127,7 +127,7 @@ log = lcm.EventLog(empty, "w", overwrite=True)
 log.write_event(1, "OTHER", b"x")
 log.close()
 p = subprocess.run([python, script, empty, "--out", os.path.join(tmp, "e")], capture_output=True, text=True, timeout=120)
-check(p.returncode != 0 and "no residual_t messages on channel CONTACTD_RESIDUAL" in p.stderr,
+check(p.returncode != 0 and "no residual_t messages" in p.stderr and len(p.stderr.strip().splitlines()) == 1,
       f"a log without residuals is refused ({p.stderr.strip()[-120:]!r})")
 
 print("plots: %d failures" % len(failures))

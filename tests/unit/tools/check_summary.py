@@ -67,21 +67,16 @@ with open(os.path.join(tmp, "truth.jsonl"), "w") as fh:
             row["q"] = [0.0] * 7
             row["segments"] = {"base_ft": f + mb, "ui_ft": [0.0] * 6, "ee_ft": [0.0] * 6}
         fh.write(json.dumps(row, separators=(",", ":")) + "\n")
-cfg = os.path.join(tmp, "rig.yaml")
-with open(cfg, "w") as fh:
-    fh.write(f"""model:
-  urdf: {os.path.join(fx.REPO, "config", "rig.urdf")}
-  sensors:
-    - {{name: base_ft, joint: base_ft_joint}}
-contact:
-  defaults: {{force_on: 15.0}}
-  segments:
-    base_ft: {{force_on: 12.1, force_off: 8.0, moment_on: 1.0, moment_off: 0.5}}
-""")
+# The model is the reference rig's (contactd-model info); the detection
+# levels are those the daemon announces in its status messages.
+cfg = os.path.join(fx.REPO, "config", "rig.yaml")
 
 OFF = 5
 log_path = os.path.join(tmp, "t.lcm")
 log = lcm.EventLog(log_path, "w", overwrite=True)
+st = fx.status(0)
+st.force_on, st.moment_on = [12.1, 15.0, 15.0], [1.0, 3.0, 3.0]
+log.write_event(st.utime, "CONTACTD_STATUS", st.encode())
 n = 0
 for k in range(170, 400):
     items = [fx.contact("base_ft", "panda_link2" if k < 180 else "panda_link3",
@@ -111,7 +106,7 @@ a, b, c = rows.get("A", {}), rows.get("B", {}), rows.get("C", {})
 check(a.get("found") is True and a.get("segment") == "base_ft", "A found on base_ft")
 check(a.get("link") == "panda_link3" and a.get("link_ok") is True, f"A: majority link panda_link3 ({a.get('link')})")
 check(a.get("threshold_N") == 12.1 and a.get("threshold_Nm") == 1.0,
-      f"A: thresholds from contact.segments.base_ft (got {a.get('threshold_N')}, {a.get('threshold_Nm')})")
+      f"A: thresholds from the daemon's status (got {a.get('threshold_N')}, {a.get('threshold_Nm')})")
 check(a.get("onset_tick_sim") == 170, f"A: onset at truth tick 170 after the offset (got {a.get('onset_tick_sim')})")
 check(a.get("k_threshold") == 161 and a.get("delay_ticks_from_threshold") == 9,
       f"A: force threshold at 161, detected 9 ticks later (got {a.get('k_threshold')}, {a.get('delay_ticks_from_threshold')})")
@@ -123,7 +118,7 @@ check(abs(a.get("point_error_mm_p90", 0) - 4.0) < 1e-9, f"A: p90 error 4 mm (got
 check(abs(a.get("point_error_mm_max", 0) - 4.0) < 1e-9, f"A: max error 4 mm (got {a.get('point_error_mm_max')})")
 check(a.get("flags") == [] and c.get("flags") == ["link_mismatch"],
       f"flags raised during an episode are listed (A {a.get('flags')}, C {c.get('flags')})")
-check(b.get("found") is False and b.get("threshold_N") == 15.0, "B: not found; its threshold is the default 15 N")
+check(b.get("found") is False and b.get("threshold_N") == 15.0, "B: not found; its threshold is ee_ft's 15 N")
 check(c.get("found") is True and c.get("onset_tick_sim") == 670, f"C found at 670 (got {c.get('onset_tick_sim')})")
 check(c.get("k_threshold") == 658 and c.get("delay_ticks_from_threshold") == 12,
       f"C: the moment trips first, at 658; 12 ticks delay (got {c.get('k_threshold')}, {c.get('delay_ticks_from_threshold')})")

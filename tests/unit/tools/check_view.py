@@ -15,14 +15,27 @@ loopback:
   the corner of the scene is background;
 - the same at t = 0.1 s (before any contact): no marker colour where the
   markers were (the colour test can fail);
-- visual meshes: with a package path holding one of the URDF's meshes (an
-  STL written here), the page loads exactly that one and asks for no other;
+- the numbers: the segment wrench table (|f| and |m| about each sensor's
+  origin) equals `contactd --replay`'s JSON lines of the same tick (their
+  residuals' subtraction, moved to the sensor with Pinocchio's sensor
+  position); every event of the log is a mark on the time slider; plots
+  have labelled axes; the play icon is drawn (SVG), not a font glyph; the
+  page shows no path of this machine;
+- visual meshes: the reference rig's (PyPI example-robot-data's Panda
+  meshes) are loaded, each once; with a description whose visual meshes are
+  not installed, none is asked for and the collision shapes are drawn;
+- every configuration in config/ and tests/published/ (sensors declared with
+  `between:` included): the page draws its robot, every link of it;
 - live: contactd-view --live while lcm-logplayer plays the log on a ttl=0
-  URL: the page draws contacts that are messages of the log, in their colours.
+  URL: the page draws contacts that are messages of the log, in their
+  colours; its plots follow the stream to its end; once the stream has
+  stopped the badge says so (grey).
 
-Screenshots: build/view-test/view-log.png, view-log-t0.png, view-live.png.
+Screenshots: build/view-test/view-log.png (also docs/contactd-view.png,
+copied by hand from a run), view-log-t0.png, view-live.png, view-<config>.png.
 
   check_view.py PYTHON URL"""
+import glob
 import json
 import os
 import re
@@ -66,11 +79,13 @@ log_path = os.path.join(OUT, "demo.lcm")
 r = subprocess.run(["build/bin/contactd-sim", "tests/scenarios/multi_contact.yaml", "--out", scen, "--no-samples"],
                    capture_output=True, text=True)
 check(r.returncode == 0, f"contactd-sim multi_contact ({r.stderr.strip()[-200:]!r})")
+jsonl_path = os.path.join(OUT, "demo.jsonl")
 r = subprocess.run(["build/bin/contactd", "--config", "config/rig.yaml", "--replay", os.path.join(scen, "can.log"),
-                    "--lcm-log", log_path], capture_output=True, text=True)
+                    "--lcm-log", log_path, "--output", jsonl_path, "--streams", "default,residuals/1"],
+                   capture_output=True, text=True)
 check(r.returncode == 0, f"contactd --replay ({r.stderr.strip()[-200:]!r})")
 
-res_by_tick, con_by_tick, contacts, status = {}, {}, [], []
+res_by_tick, con_by_tick, contacts, status, events = {}, {}, [], [], []
 t0 = None
 ev_log = lcm.EventLog(log_path, "r")
 for ev in ev_log:
@@ -84,6 +99,8 @@ for ev in ev_log:
         contacts.append(m)
     elif ev.channel == "CONTACTD_STATUS":
         status.append(status_t.decode(ev.data))
+    elif ev.channel == "CONTACTD_EVENTS":
+        events.append(ev)
 ev_log.close()
 check(len(contacts) > 1000 and t0 is not None, f"the log holds residuals and contacts ({len(contacts)} contacts)")
 
@@ -266,7 +283,7 @@ view_log, base = serve([log_path])
 import urllib.request  # noqa: E402
 meta = json.load(urllib.request.urlopen(base + "api/meta"))
 T = 1.7
-shot = browse(base + f"?t={T}", "view-log")
+shot = browse(base + f"?t={T}&collision=1&visual=0", "view-log-shapes")
 check_clean(shot, base, "log t=1.7")
 want = last_before(contacts, T)
 drawn = shot.get("contactsMsg") or {}
@@ -302,7 +319,7 @@ tints = shot.get("tints") or {}
 check(len(tints) == len(meta["rig"]["segments"]), f"the page reports its link tints {tints}")
 check_robot(shot, "log t=1.7", frame_q, tints)
 
-shot0 = browse(base + "?t=0.1", "view-log-t0")
+shot0 = browse(base + "?t=0.1&collision=1&visual=0", "view-log-t0")
 check_clean(shot0, base, "log t=0.1")
 check(not shot0["drawn"]["contacts"], "log t=0.1: no contact drawn before the first contact")
 shares0 = check_scene(shot0, "log t=0.1", points)
@@ -364,52 +381,128 @@ gp = project(shotf, np.array([0.52, -0.03, 0.57]))
 check(share_close(disc(shotf["img"], gp, 4), hexrgb(meta["rig"]["segments"][2]["color"])) >= 0.8,
       "flags: the grazing contact's point is in ee_ft's colour")
 
-# ---------------------------------------------------------------- visual meshes
+# ---------------------------------------------------------------- the picture, the numbers, the meshes
 
-pkg = os.path.join(OUT, "packages")
-shutil.rmtree(pkg, ignore_errors=True)
-mesh_dir = os.path.join(pkg, "example-robot-data", "robots", "panda_description", "meshes", "visual")
-os.makedirs(mesh_dir)
-urdf_copy = os.path.join(OUT, "rig-stl.urdf")
+view_log, base = serve([log_path])
+shotv = browse(base + f"?t={T}", "view-log")
+check_clean(shotv, base, "log t=1.7, visual meshes")
+pkg_visual = os.path.join(__import__("sysconfig").get_paths()["purelib"], "cmeel.prefix", "share",
+                          "example-robot-data", "robots", "panda_description", "meshes", "visual")
+want_meshes = sorted(f for f in os.listdir(pkg_visual) if f.endswith(".dae"))
+mesh_reqs = sorted({u.rsplit("/", 1)[1] for u in shotv.get("requests", []) if "/mesh/" in u})
+check(shotv.get("meshes", {}).get("failed") == 0 and shotv["meshes"].get("loaded") == 11 and mesh_reqs == want_meshes,
+      f"visual meshes: the rig's 11 visuals loaded from its 10 mesh files ({shotv.get('meshes')}, {mesh_reqs})")
+for where in (REPO, "/tmp", "/root", "/home"):
+    check(where not in shotv.get("bodyText", ""), f"the page shows no path under {where} (a picture for the docs)")
+check("<svg" in shotv.get("playHTML", "") and "▶" not in shotv.get("playHTML", ""),
+      "the play button is an SVG icon, not a font glyph")
+labels = shotv.get("axisLabels", [])
+check("t (s)" in labels and "N·m" in labels and "N" in labels, f"plot axes labelled with units {sorted(set(labels))}")
+n_events = sum(1 for _ in events)
+check(shotv.get("eventMarks") == n_events and n_events >= 6, f"every event of the log on the time slider "
+      f"({shotv.get('eventMarks')} marks, {n_events} events)")
+# The numbers against `contactd --replay`'s JSON lines of the same tick:
+# a segment's wrench is its sensor's residual minus those directly below,
+# its moment taken about the sensor origin (Pinocchio places the sensors).
+jl = {}
+with open(jsonl_path) as fh:
+    for line in fh:
+        rec = json.loads(line)
+        if rec.get("type") == "residual":
+            jl[rec["tick"]] = rec
+ftick = shotv.get("tick")
+rec = jl.get(ftick)
+table = {r_["segment"]: r_ for r_ in shotv.get("sensorsTable", [])}
+sensor_link = {"base_ft": "panda_link0", "ui_ft": "ui_handle", "ee_ft": "ee_ft_link"}
+children = {"base_ft": ["ui_ft", "ee_ft"], "ui_ft": [], "ee_ft": []}
+if check(rec is not None, f"the JSON lines hold the residuals of the tick the page shows ({ftick})"):
+    rb = {x["name"]: np.array(x["r_base"], dtype=float) for x in rec["sensors"]}
+    q = pin.neutral(pmodel)
+    qn = dict(zip(res_by_tick[ftick].joint_names, res_by_tick[ftick].q))
+    for j in range(1, pmodel.njoints):
+        q[pmodel.idx_qs[j]] = qn.get(pmodel.names[j], LOCKED.get(pmodel.names[j], 0.0))
+    pdata = pmodel.createData()
+    pin.framesForwardKinematics(pmodel, pdata, q)
+    bad = []
+    for seg in ("base_ft", "ui_ft", "ee_ft"):
+        w = rb[seg] - sum((rb[c] for c in children[seg]), np.zeros(6))
+        p = pdata.oMf[pmodel.getFrameId(sensor_link[seg])].translation
+        fn, mn = np.linalg.norm(w[:3]), np.linalg.norm(w[3:] - np.cross(p, w[:3]))
+        got = table.get(seg, {})
+        if got.get("f") != f"{fn:.2f}" or got.get("m") != f"{mn:.3f}":
+            bad.append(f"{seg}: page |f| {got.get('f')} |m| {got.get('m')}, JSON lines {fn:.2f} {mn:.3f}")
+    check(not bad, f"segment wrench table at tick {ftick} = the JSON lines' (|f|, |m| about the sensor) "
+          f"{bad or [(k, v['f'], v['m']) for k, v in table.items()]}")
+view_log.terminate()
+view_log.wait(10)
+
+# a description whose visual meshes are not installed: none asked for
+cfg_dir = os.path.join(OUT, "no-meshes")
+os.makedirs(cfg_dir, exist_ok=True)
 with open(URDF) as fh:
-    text = fh.read()
-check("meshes/visual/link0.dae" in text, "the rig's URDF names visual meshes (not shipped)")
-with open(urdf_copy, "w") as fh:
-    fh.write(text.replace("meshes/visual/link0.dae", "meshes/visual/link0.stl"))
-with open(os.path.join(mesh_dir, "link0.stl"), "w") as fh:   # a tetrahedron, ASCII STL
-    V = [(0, 0, 0), (0.1, 0, 0), (0, 0.1, 0), (0, 0, 0.1)]
-    fh.write("solid t\n")
-    for a, b, c in ((0, 2, 1), (0, 1, 3), (0, 3, 2), (1, 2, 3)):
-        fh.write("facet normal 0 0 0\nouter loop\n" + "".join("vertex %g %g %g\n" % V[i] for i in (a, b, c)) +
-                 "endloop\nendfacet\n")
-    fh.write("endsolid t\n")
-view_mesh, mbase = serve([log_path, "--urdf", urdf_copy, "--package-path", pkg])
-shotm = browse(mbase + "?t=1.7", "view-log-mesh")
-check_clean(shotm, mbase, "visual mesh")
-mesh_reqs = [u for u in shotm.get("requests", []) if "/mesh/" in u]
-check(shotm.get("meshes") == {"offered": 1, "loaded": 1, "failed": 0} and len(mesh_reqs) == 1,
-      f"visual meshes: the one present is loaded, the absent ones not asked for ({shotm.get('meshes')}, {mesh_reqs})")
-view_mesh.terminate()
-view_mesh.wait(10)
+    text = fh.read().replace("package://example-robot-data/robots/panda_description/meshes/visual/",
+                             "package://not-installed/meshes/")
+with open(os.path.join(cfg_dir, "rig.urdf"), "w") as fh:
+    fh.write(text)
+with open(os.path.join(REPO, "config", "rig.yaml")) as fh:
+    text = fh.read().replace("dbc: rig.dbc", f"dbc: {REPO}/config/rig.dbc")
+with open(os.path.join(cfg_dir, "rig.yaml"), "w") as fh:
+    fh.write(text)
+view_nm, nbase = serve([log_path, "--config", os.path.join(cfg_dir, "rig.yaml")])
+shotn = browse(nbase + f"?t={T}", "view-no-meshes")
+check_clean(shotn, nbase, "no visual meshes")
+check(shotn.get("meshes", {}).get("offered") == 0 and not [u for u in shotn.get("requests", []) if "/mesh/" in u],
+      f"visual meshes not installed: none asked for ({shotn.get('meshes')})")
+view_nm.terminate()
+view_nm.wait(10)
+
+# ---------------------------------------------------------------- every configuration
+
+configs = sorted(glob.glob(os.path.join(REPO, "config", "*.yaml")) + glob.glob(os.path.join(REPO, "tests", "published",
+                                                                                           "*.yaml")))
+for c in configs:
+    name = os.path.splitext(os.path.basename(c))[0]
+    info = subprocess.run(["build/bin/contactd-model", "info", "--config", c], capture_output=True, text=True,
+                          env=dict(os.environ, AMENT_PREFIX_PATH=os.path.join(
+                              __import__("sysconfig").get_paths()["purelib"], "cmeel.prefix")))
+    if not check(info.returncode == 0, f"{name}: contactd-model info ({info.stderr.strip()[-160:]!r})"):
+        continue
+    nlinks = len(json.loads(info.stdout)["links"])
+    try:
+        vc, cbase = serve([log_path, "--config", c])
+    except SystemExit as e:
+        check(False, f"{name}: contactd-view serves it ({e})")
+        continue
+    shotc = browse(cbase + "?t=0.5", f"view-{name}")
+    check_clean(shotc, cbase, name)
+    check(shotc.get("robotLinks") == nlinks, f"{name}: the page's robot has the model's {nlinks} links "
+          f"({shotc.get('robotLinks')})")
+    vc.terminate()
+    vc.wait(10)
 
 # ---------------------------------------------------------------- live
 
-view_live, lbase = serve(["--live", "--url", url])
+# (the description without its visual meshes: the page is ready sooner)
+view_live, lbase = serve(["--live", "--url", url, "--config", os.path.join(cfg_dir, "rig.yaml")])
 stop = threading.Event()
 
 
 def player():
+    """Plays the log until one whole playback went to a connected page,
+    then stops: the page must then say that nothing arrives any more."""
     lc_ = lcm.LCM(url)
     while not stop.is_set():
-        # Crafted datagrams first, so they arrive while the page is open
-        # (a playback of the log outlasts the browser's visit).
+        # Crafted datagrams first, so they arrive while the page is open.
         for d in fx.crafted_contacts():      # must be skipped and counted
             lc_.publish("CONTACTD_CONTACTS", d)
+        sent = json.load(urllib.request.urlopen(lbase + "api/state")).get("batches_sent", 0)
         subprocess.run(["lcm-logplayer", "-l", url, log_path], capture_output=True, timeout=60)
+        if sent > 0:
+            break
 
 
 threading.Thread(target=player, daemon=True).start()
-shotl = browse(lbase, "view-live", "--contacts", "--timeout", "90")
+shotl = browse(lbase, "view-live", "--contacts", "--timeout", "120", "--after-end", "3")
 stop.set()
 state = json.load(urllib.request.urlopen(lbase + "api/state"))
 for _ in range(20):      # the view decodes at its frame rate: give the last batch time to be taken
@@ -434,6 +527,12 @@ rcv = state.get("received", {})
 check(rcv.get("residual", 0) > 1000 and rcv.get("contacts", 0) > 100 and rcv.get("status", 0) > 0,
       f"live: the subscriber received {rcv}")
 check(state.get("bad", 0) >= 1, f"live: crafted datagrams skipped and counted ({state.get('bad')})")
+check(shotl.get("stateClass") == "state STALE" and "nothing received" in shotl.get("cause", ""),
+      f"live: once the stream has stopped the badge says so ({shotl.get('stateClass')!r}, {shotl.get('cause')!r})")
+pl = shotl.get("plotted") or {}
+check(pl.get("tEnd") is not None and shotl.get("t") is not None and abs(pl["tEnd"] - shotl["t"]) < 1e-9,
+      f"live: the plots follow the stream to its last frame (plots end at {pl.get('tEnd')}, robot at {shotl.get('t')})")
+check(shotl.get("liveEvents", 0) >= 1, f"live: events arrive ({shotl.get('liveEvents')})")
 
 print(f"view: browser test took {time.monotonic() - started:.1f} s; screenshots "
       f"{shot['png']} {shot0['png']} {shotl['png']}")

@@ -5,7 +5,10 @@
 // page made, the camera's view-projection matrix, the canvas's place, what
 // the page says it drew.
 //
-//   node view_browser.mjs URL OUT.png OUT.json [--contacts] [--timeout S]
+//   node view_browser.mjs URL OUT.png OUT.json [--contacts] [--timeout S] [--after-end S]
+//
+// --after-end S (live): after the contacts were seen, wait until no batch
+// has come for S seconds (the stream ended), then read the page.
 //
 // The modules come from build/view/node_modules (NODE_PATH does not reach ES
 // modules, so the path is given by CONTACTD_VIEW_VENDOR or found from here).
@@ -61,6 +64,16 @@ try {
       return !!v.failed;
     }, null, { timeout });
   }
+  const ae = rest.indexOf('--after-end');
+  if (ae >= 0) {
+    const quiet = 1000 * parseFloat(rest[ae + 1]);
+    await page.evaluate(() => window.contactdView.pause(false));
+    await page.waitForFunction((q) => {
+      const v = window.contactdView;
+      if (v._lastBatches !== v.batches) { v._lastBatches = v.batches; v._since = performance.now(); }
+      return performance.now() - v._since > q;
+    }, quiet, { timeout, polling: 100 });
+  }
   // Live, the view is paused first: what is read below is what the screenshot shows.
   await page.evaluate(() => window.contactdView.pause && window.contactdView.pause(true));
   // Two animation frames: the last data is on the canvas.
@@ -72,7 +85,15 @@ try {
              q: v.frame ? v.frame.q : null, jointNames: v.jointNames, viewProjection: v.viewProjection(),
              canvasRect: v.canvasRect(), devicePixelRatio: window.devicePixelRatio, drawn: v.drawn,
              meshes: v.meshes, contactsMsg: v.contacts, stateText: document.getElementById('state').textContent,
-             batches: v.batches || 0, tints: v.tints };
+             stateClass: document.getElementById('state').className, cause: document.getElementById('cause').textContent,
+             batches: v.batches || 0, tints: v.tints, plotted: v.plotted, eventMarks: v.eventMarks,
+             liveEvents: v.liveEvents, robotLinks: v.robotLinks, bodyText: document.body.innerText,
+             playHTML: document.getElementById('play').innerHTML,
+             axisLabels: v.axisLabels,
+             sensorsTable: [...document.querySelectorAll('#sensors tbody tr')].map(tr => ({
+               segment: tr.dataset.segment, f: tr.querySelector('.fn')?.textContent, m: tr.querySelector('.mn')?.textContent })),
+             contactsTable: [...document.querySelectorAll('#contacts tbody tr')].map(tr => ({
+               segment: tr.dataset.segment, f: tr.querySelector('.fn')?.textContent })) };
   }));
   // A page with the view's own data but nothing from its state in this
   // screenshot could not be told from a right one: the screenshot is taken
