@@ -35,6 +35,7 @@ typedef struct {
 	int64_t skipped_bytes;    /* bytes between events that were not an event (damage) */
 	int64_t damaged;          /* places where an event header did not check */
 	int64_t truncated_at;     /* offset of an incomplete last event, -1 if none */
+	int64_t first_damage;     /* offset of the first damaged region, -1 if none */
 	int32_t nchannels;        /* distinct channel names */
 	int32_t channels_full;    /* more distinct channels than the table holds */
 } lcmlog_stats;
@@ -68,6 +69,7 @@ long lcmlog_index(const uint8_t *buf, size_t len, long cap, int64_t *ts, int32_t
 	size_t off = 0;
 	memset(st, 0, sizeof *st);
 	st->truncated_at = -1;
+	st->first_damage = -1;
 	while (off < len) {
 		if (len - off < LCMLOG_HEADER) {
 			st->truncated_at = (int64_t)off;
@@ -77,6 +79,8 @@ long lcmlog_index(const uint8_t *buf, size_t len, long cap, int64_t *ts, int32_t
 		uint32_t clen = be32(h + 20), dlen = be32(h + 24);
 		if (be32(h) != LCMLOG_SYNC || clen == 0 || clen > LCMLOG_MAX_CHANNEL || (dlen & 0x80000000u)) {
 			size_t nx = next_sync(buf, len, off + 1);
+			if (st->first_damage < 0)
+				st->first_damage = (int64_t)off;
 			st->damaged++;
 			st->skipped_bytes += (int64_t)(nx - off);
 			off = nx;
@@ -90,6 +94,8 @@ long lcmlog_index(const uint8_t *buf, size_t len, long cap, int64_t *ts, int32_t
 				st->truncated_at = (int64_t)off;
 				break;
 			}
+			if (st->first_damage < 0)
+				st->first_damage = (int64_t)off;
 			st->damaged++;
 			st->skipped_bytes += (int64_t)(nx - off);
 			off = nx;

@@ -81,6 +81,8 @@ def main():
           f"{', %d undecodable' % c['bad'] if c['bad'] else ''}"
           f"{' (' + sel.problems + ')' if sel.problems else ''} -> {'; '.join(outs)} "
           f"in {took:.2f} s ({span / took:.0f}x real time)")
+    if sel.problems:     # what the log lacked, in one line naming it
+        print(f"contactd-export: {a.log}: {sel.problems}: the sound events exported", file=sys.stderr)
     return 0
 
 

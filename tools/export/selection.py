@@ -74,28 +74,8 @@ class Selection:
         return out
 
     def _contacts(self, log, ci, step):
-        if not len(ci):
-            return []
-        # events_seq: int64 at byte 33 of contacts_t (fingerprint, utime,
-        # tick, seq, state); read straight from the log for every message.
-        ok = log.size[ci] >= 41
-        es = np.full(len(ci), -1, np.int64)
-        okc = ci[ok]
-        es[ok] = log.buf[log.off[okc, None] + 33 + np.arange(8)].copy().view(">i8")[:, 0]
-        size = log.size[ci]
-        change = np.ones(len(ci), bool)
-        change[1:] = (es[1:] != es[:-1]) | (size[1:] != size[:-1])
-        empty_size = size.min()
-        active = size > empty_size
-        if step:
-            b = (log.ts[ci] - log.ts[ci[0]]) // step
-            first = np.ones(len(ci), bool)
-            first[1:] = b[1:] != b[:-1]
-            want = change | (active & first)
-        else:
-            want = np.ones(len(ci), bool)
         out, prev = [], None
-        for i in ci[want]:
+        for i in msgs.contacts_to_keep(log, ci, step):
             m = msgs.decode(msgs.contacts_t, log.data(i))
             if m is None:
                 self.counts["bad"] += 1

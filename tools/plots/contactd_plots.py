@@ -73,11 +73,10 @@ def read_log(path):
                 out[kind].append(m)
     if bad:
         print(f"contactd_plots: {path}: {bad} events are not valid contactd messages: skipped", file=sys.stderr)
-    if log.problems():
-        print(f"contactd_plots: {path}: {log.problems()}", file=sys.stderr)
+    problems = log.problems()
     n = len(ri)
     log.close()
-    return rows, n, out["contacts"], out["status"]
+    return rows, n, out["contacts"], out["status"], problems
 
 
 def episodes(con, t0):
@@ -350,11 +349,12 @@ def main():
     except cdmodel.ModelError as e:
         die(str(e))
     try:
-        res, full_count, con, sta = read_log(a.log)
+        res, full_count, con, sta, problems = read_log(a.log)
     except lcmlog.LogError as e:
         die(str(e))
     if not res:
-        die(f"{a.log}: no residual_t messages ({len(con)} contacts, {len(sta)} status messages)")
+        die(f"{a.log}: no residual_t messages ({len(con)} contacts, {len(sta)} status messages)"
+            + (f"; {problems}" if problems else ""))
     os.makedirs(a.out, exist_ok=True)
     t0 = res[0].utime
     eps = episodes(con, t0)
@@ -390,6 +390,8 @@ def main():
     files.append(os.path.join(a.out, "summary.json"))
     print("contactd_plots: %d residuals, %d contacts messages (%d episodes), %d status; wrote %s"
           % (full_count, len(con), len(eps), len(sta), ", ".join(files)))
+    if problems:     # what the log lacked, in one line naming it
+        print(f"contactd_plots: {a.log}: {problems}: the sound events plotted", file=sys.stderr)
 
 
 if __name__ == "__main__":

@@ -470,6 +470,8 @@ def main():
     if a.host not in ("127.0.0.1", "localhost", "::1"):
         print(f"contactd-view: listening on {a.host}: reachable from other machines", file=sys.stderr)
     print(f"contactd-view: {what}", flush=True)
+    if a.log and app["log"].problems:
+        print(f"contactd-view: {a.log}: {app['log'].problems}: the sound events shown", file=sys.stderr, flush=True)
     page = f"http://{'127.0.0.1' if host == '0.0.0.0' else host}:{port}/"
     print(f"contactd-view: open {page}", flush=True)
     if a.open:

@@ -79,7 +79,7 @@ class LogDocument:
         prev, prev_bin = None, None
         step = 1e6 / self.rate
         cons = []
-        for i in ci:
+        for i in msgs.contacts_to_keep(log, ci, step):
             m = msgs.decode(msgs.contacts_t, log.data(i))
             if m is None:
                 self.counts["bad"] += 1

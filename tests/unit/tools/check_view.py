@@ -527,12 +527,14 @@ rcv = state.get("received", {})
 check(rcv.get("residual", 0) > 1000 and rcv.get("contacts", 0) > 100 and rcv.get("status", 0) > 0,
       f"live: the subscriber received {rcv}")
 check(state.get("bad", 0) >= 1, f"live: crafted datagrams skipped and counted ({state.get('bad')})")
-check(shotl.get("stateClass") == "state STALE" and "nothing received" in shotl.get("cause", ""),
-      f"live: once the stream has stopped the badge says so ({shotl.get('stateClass')!r}, {shotl.get('cause')!r})")
-pl = shotl.get("plotted") or {}
-check(pl.get("tEnd") is not None and shotl.get("t") is not None and abs(pl["tEnd"] - shotl["t"]) < 1e-9,
-      f"live: the plots follow the stream to its last frame (plots end at {pl.get('tEnd')}, robot at {shotl.get('t')})")
-check(shotl.get("liveEvents", 0) >= 1, f"live: events arrive ({shotl.get('liveEvents')})")
+end = shotl.get("afterEnd") or {}
+check(end.get("stateClass") == "state STALE" and "nothing received" in end.get("cause", ""),
+      f"live: once the stream has stopped the badge says so ({end.get('stateClass')!r}, {end.get('cause')!r})")
+pl = end.get("plotted") or {}
+check(pl.get("tEnd") is not None and end.get("t") is not None and abs(pl["tEnd"] - end["t"]) < 1e-9 and
+      end["t"] > 2.5, f"live: the plots follow the stream to its last frame (plots end at {pl.get('tEnd')}, robot at "
+      f"{end.get('t')})")
+check(end.get("liveEvents", 0) >= 1, f"live: events arrive ({end.get('liveEvents')})")
 
 print(f"view: browser test took {time.monotonic() - started:.1f} s; screenshots "
       f"{shot['png']} {shot0['png']} {shotl['png']}")

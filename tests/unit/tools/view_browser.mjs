@@ -64,16 +64,6 @@ try {
       return !!v.failed;
     }, null, { timeout });
   }
-  const ae = rest.indexOf('--after-end');
-  if (ae >= 0) {
-    const quiet = 1000 * parseFloat(rest[ae + 1]);
-    await page.evaluate(() => window.contactdView.pause(false));
-    await page.waitForFunction((q) => {
-      const v = window.contactdView;
-      if (v._lastBatches !== v.batches) { v._lastBatches = v.batches; v._since = performance.now(); }
-      return performance.now() - v._since > q;
-    }, quiet, { timeout, polling: 100 });
-  }
   // Live, the view is paused first: what is read below is what the screenshot shows.
   await page.evaluate(() => window.contactdView.pause && window.contactdView.pause(true));
   // Two animation frames: the last data is on the canvas.
@@ -100,6 +90,23 @@ try {
   // of exactly this drawn state (nothing redraws in log mode unless asked).
   await page.screenshot({ path: png });
   result.timing.done_s = (Date.now() - t0) / 1000;
+  const ae = rest.indexOf('--after-end');
+  if (ae >= 0) {
+    // Live: resume, wait until no batch has come for S seconds (the stream
+    // ended), then read what the page says now.
+    const quiet = 1000 * parseFloat(rest[ae + 1]);
+    await page.evaluate(() => window.contactdView.pause(false));
+    await page.waitForFunction((q) => {
+      const v = window.contactdView;
+      if (v._lastBatches !== v.batches) { v._lastBatches = v.batches; v._since = performance.now(); }
+      return performance.now() - v._since > q;
+    }, quiet, { timeout, polling: 100 });
+    result.afterEnd = await page.evaluate(() => {
+      const v = window.contactdView;
+      return { t: v.t, plotted: v.plotted, stateClass: document.getElementById('state').className,
+               cause: document.getElementById('cause').textContent, liveEvents: v.liveEvents };
+    });
+  }
 } catch (e) {
   result.error = String(e);
   rc = 1;

@@ -29,7 +29,7 @@ class LogError(Exception):
 
 class _Stats(ctypes.Structure):
     _fields_ = [("skipped_bytes", ctypes.c_int64), ("damaged", ctypes.c_int64), ("truncated_at", ctypes.c_int64),
-                ("nchannels", ctypes.c_int32), ("channels_full", ctypes.c_int32)]
+                ("first_damage", ctypes.c_int64), ("nchannels", ctypes.c_int32), ("channels_full", ctypes.c_int32)]
 
 
 _lib = None
@@ -101,13 +101,14 @@ class Log:
                          for c in range(stats.nchannels)]
         self.damaged, self.skipped_bytes = int(stats.damaged), int(stats.skipped_bytes)
         self.truncated_at = int(stats.truncated_at)
+        self.first_damage = int(stats.first_damage)
         self.fp = np.zeros(n, np.uint64)
         full = self.size >= 8
         if full.any():
             idx = self.off[full, None] + np.arange(8)
             self.fp[full] = self.buf[idx].copy().view(">u8")[:, 0]
         if n == 0:
-            raise LogError(f"{path}: no complete LCM event")
+            raise LogError(f"{path}: no complete LCM event" + (f" ({self.problems()})" if self.problems() else ""))
 
     def __len__(self):
         return len(self.ts)
@@ -141,7 +142,8 @@ class Log:
         """What the index skipped, as a phrase ("" when nothing)."""
         out = []
         if self.damaged:
-            out.append(f"{self.damaged} damaged region(s), {self.skipped_bytes} bytes skipped")
+            out.append(f"{self.damaged} damaged region(s) from byte {self.first_damage}, {self.skipped_bytes} bytes "
+                       "skipped")
         if self.truncated_at >= 0:
             out.append(f"an incomplete last event at byte {self.truncated_at} ignored")
         return "; ".join(out)

@@ -32,10 +32,14 @@ WARN_FLAGS = ("grazing", "not_pure_force", "line_misses", "no_force", "link_mism
 def decode(cls, data):
     """The cls in data, or None when data is not one. The generated
     decoders raise ValueError for another type's fingerprint, and
-    struct.error (or worse) for a crafted or truncated message: a tool skips
+    struct.error (or worse) for a crafted or truncated message; a message
+    that does not encode back to the same bytes (bytes beyond it, a
+    boolean that is neither 0 nor 1) is not taken either. A tool skips
     those and counts them, it never dies of one."""
+    data = bytes(data)
     try:
-        return cls.decode(bytes(data))
+        m = cls.decode(data)
+        return m if m.encode() == data else None
     except Exception:   # noqa: BLE001 - any failure means "not a valid message"
         return None
 
@@ -178,6 +182,31 @@ def at_point(w, p):
     w = np.asarray(w, dtype=float)
     f, m = w[..., :3], w[..., 3:]
     return np.concatenate([f, m - np.cross(p, f)], axis=-1)
+
+
+def contacts_to_keep(log, ci, step):
+    """Of the contacts_t events ci of log, those to decode: every message at
+    which the set of contacts may change, found without decoding the others
+    (the set changes only with an event, which moves events_seq, an int64
+    at byte 33 after the fingerprint, utime, tick, seq and state; or with
+    the message's length), and the first of each grid interval of step µs
+    of log time while a contact is on (a message longer than the shortest).
+    step 0: all of them."""
+    ci = np.asarray(ci)
+    if not len(ci) or not step:
+        return ci
+    ok = log.size[ci] >= 41
+    es = np.full(len(ci), -1, np.int64)
+    okc = ci[ok]
+    es[ok] = log.buf[log.off[okc, None] + 33 + np.arange(8)].copy().view(">i8")[:, 0]
+    size = log.size[ci]
+    change = np.ones(len(ci), bool)
+    change[1:] = (es[1:] != es[:-1]) | (size[1:] != size[:-1])
+    active = size > size.min()
+    b = (log.ts[ci] - log.ts[ci[0]]) // step
+    first = np.ones(len(ci), bool)
+    first[1:] = b[1:] != b[:-1]
+    return ci[change | (active & first)]
 
 
 def contact_keys(con):
