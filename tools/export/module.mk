@@ -7,4 +7,3 @@ $(BIN)/contactd-export: tools/export/module.mk tools/view/module.mk | $(TOOLS_PY
 
 BINS         += $(BIN)/contactd-export
 BENCHES      += tools/export/bench_export.sh
-UNIT_RUNNERS += tests/unit/tools/t_export.sh

@@ -21,8 +21,8 @@ $(BIN)/contactd-view: tools/view/module.mk | $(TOOLS_PYTHON) $(VIEW_VENDOR)
 	$(call py_launcher,tools/view/contactd_view.py)
 
 BINS         += $(BIN)/contactd-view $(VIEW_VENDOR)
-# The browser test runs on the host (in a network namespace of its own), not
-# in the CAN environment: chromium does not belong in the user-mode kernel.
-UNIT_RUNNERS += tests/unit/tools/t_view_browser.sh
+# The browser test (tests/unit/tools/test_view_browser.sh) runs on the host (in
+# a network namespace of its own), not in the CAN environment: chromium does
+# not belong in the user-mode kernel.
 HIL_TESTS    += $(BIN)/contactd-view
 BENCHES      += tools/view/bench_live.sh

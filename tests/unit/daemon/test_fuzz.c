@@ -1,4 +1,4 @@
-/* A short run of each fuzz target of issue 12 on its seed corpus (`make fuzz`
+/* A short run of each fuzz target of the daemon's inputs on its seed corpus (`make fuzz`
  * runs them for real): the LCM decode of every project type, the
  * configuration reader, the candump loader of --replay, URDF content through
  * the model loader. A crash, a leak or a failed invariant fails the test. */
@@ -66,6 +66,7 @@ Suite *suite_fuzz(void)
 {
 	Suite *s = suite_create("fuzz");
 	TCase *tc = tcase_create("fuzz");
+	tcase_set_tags(tc, "fuzz"); /* not in the sanitizer builds (no fuzzers beside the runner) */
 	tcase_add_loop_test(tc, t_fuzz_smoke, 0, (int)(sizeof targets / sizeof targets[0]));
 	tcase_set_timeout(tc, 180);
 	suite_add_tcase(s, tc);
