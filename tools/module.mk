@@ -54,9 +54,8 @@ spy: $(LCM_JAR)
 spy-classpath: $(LCM_JAR)
 	@echo $(SPY_CLASSPATH)
 
-# The crafted-log cases the log-reading tools must pass (tests/unit/tools/run_crafted_logs.sh);
-# not yet among the unit runners: tools/plots and tools/export are being moved
-# onto wire/lcmlog.py (the note in the tools' docs says what they must handle).
+# The crafted-log cases the log-reading tools must pass (also a unit runner:
+# tests/unit/tools/test_crafted_logs.sh).
 .PHONY: check-crafted-logs
-check-crafted-logs: $(TOOLS_PYTHON) $(BIN)/contactd-export
-	tests/unit/tools/run_crafted_logs.sh
+check-crafted-logs: $(TOOLS_PYTHON) $(BIN)/contactd-export $(LIB)/libcontactd_lcmlog.so
+	tests/unit/tools/test_crafted_logs.sh

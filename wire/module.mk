@@ -29,3 +29,12 @@ PROGRAMS += $(BIN)/bench_sign
 $(BIN)/bench_sign: $(OBJ)/wire/bench_sign.c.o $(LIB)/libcontactd_lcm.a
 LINK_bench_sign := $(call pkglibs,libsodium)
 BENCHES += $(BIN)/bench_sign
+
+# The index of LCM logs (wire/lcmlog_index.c), the one log reader of the
+# Python programs (wire/lcmlog.py loads it through ctypes): a 30 s log's
+# 260 000 events walked in milliseconds, every length checked.
+$(LIB)/libcontactd_lcmlog.so: wire/lcmlog_index.c wire/module.mk
+	@mkdir -p $(@D)
+	$(CC) $(CPPFLAGS) -std=gnu11 $(OPT) $(WARN) -fPIC -shared -o $@ $<
+
+BINS += $(LIB)/libcontactd_lcmlog.so

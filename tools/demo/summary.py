@@ -33,7 +33,9 @@ import sys
 
 HERE = os.path.dirname(os.path.abspath(__file__))
 sys.path.insert(0, os.path.join(os.path.dirname(HERE), "common"))
-from contactd_tools import REPO, lcmlog  # noqa: E402
+from contactd_tools import REPO  # noqa: E402
+sys.path.insert(0, os.path.join(REPO, "wire"))     # wire/lcmlog.py: the LCM log reader
+import lcmlog  # noqa: E402
 from contactd_tools import messages as cm  # noqa: E402
 from contactd_tools import model as cdmodel  # noqa: E402
 

@@ -5,7 +5,8 @@
   contactd-view --live             what the daemon publishes now (LCM)
 
 Options: --config FILE (the robot, and live the LCM URL and channels;
-default $CONTACTD_CONFIG, else config/rig.yaml), --url URL, --port N (0: any
+default $CONTACTD_CONFIG, else config/rig.yaml), --url URL, --network (take
+datagrams from other machines too), --port N (0: any
 free port; default 8077), --host ADDR (default 127.0.0.1: only this
 machine), --rate HZ (live batches sent to the browser, default 30), --open
 (start this machine's web browser on the page).
@@ -18,7 +19,8 @@ included), the LCM settings the daemon's own reading (`contactd --check
 It prints the address to open, then serves until interrupted. Everything the
 page loads comes from this server: the page, three.js, urdf-loader and uPlot
 (installed by scripts/install-deps.sh into build/view/node_modules), the
-robot's description and its meshes. Live, it is an ordinary LCM subscriber:
+robot's description and its meshes. Live, it receives through contactd's own
+receiver (wire/lcmwire.py; loopback only unless --network or lcm.network):
 it keeps the newest residual and contacts message and decodes at most 100
 per second of each, so 8 kHz residuals cost it little and the daemon nothing.
 """
@@ -37,7 +39,9 @@ from http.server import BaseHTTPRequestHandler, ThreadingHTTPServer
 HERE = os.path.dirname(os.path.abspath(__file__))
 sys.path.insert(0, HERE)
 sys.path.insert(0, os.path.join(os.path.dirname(HERE), "common"))
-from contactd_tools import REPO, daemon_config, lcmlog  # noqa: E402
+from contactd_tools import REPO, daemon_config  # noqa: E402
+sys.path.insert(0, os.path.join(REPO, "wire"))     # lcmlog, lcmwire: the wire formats
+import lcmlog  # noqa: E402
 from contactd_tools import messages as fr  # noqa: E402
 from contactd_tools import model as rigmodel  # noqa: E402
 import logdoc  # noqa: E402
@@ -95,7 +99,6 @@ class Live:
     def __init__(self, url, channels, model, local_only=True):
         # contactd's own receiver (wire/lcmwire.py): every length checked,
         # loopback only by default; the lcm package's C receive path is not used.
-        sys.path.insert(0, os.path.join(REPO, "wire"))
         import lcmwire
         try:
             self.lc = lcmwire.Receiver(url or None, local_only=local_only)
@@ -387,6 +390,9 @@ def main():
     ap.add_argument("--live", action="store_true", help="subscribe to the daemon's channels")
     ap.add_argument("--config", default=None)
     ap.add_argument("--url", help="LCM URL (default: the configuration's lcm.url)")
+    ap.add_argument("--network", action="store_true",
+                    help="live: take datagrams from other machines too (default: loopback only, unless the "
+                    "configuration's lcm.network)")
     ap.add_argument("--host", default="127.0.0.1")
     ap.add_argument("--port", type=int, default=8077)
     ap.add_argument("--rate", type=float, default=30.0, help="live: batches per second to the page")
@@ -455,7 +461,8 @@ def main():
         # waits for the GIL a few ms must not lose the status among them).
         sub_url = url if "recv_buf_size" in url else url + ("&" if "?" in url else "?") + "recv_buf_size=4194304"
         try:
-            live = Live(sub_url, channels, model)
+            live = Live(sub_url, channels, model,
+                        local_only=not (a.network or (daemon is not None and daemon["lcm"].get("network", False))))
         except (IOError, OSError, RuntimeError) as e:
             die(f"cannot subscribe on {url}: {e}")
         app["broadcaster"] = Broadcaster(live, a.rate)

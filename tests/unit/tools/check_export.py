@@ -454,7 +454,8 @@ except Exception as e:   # noqa: BLE001
 # ---- bad input
 r = subprocess.run(["build/bin/contactd-export", os.path.join(tmp, "nope.lcm"), "--mcap", os.path.join(tmp, "x.mcap")],
                    capture_output=True, text=True)
-check(r.returncode != 0 and "nope.lcm: no such file" in r.stderr and len(r.stderr.strip().splitlines()) == 1,
+check(r.returncode != 0 and "nope.lcm: cannot open: no such file" in r.stderr.lower()
+      and len(r.stderr.strip().splitlines()) == 1,
       f"a missing log: exit {r.returncode}, {r.stderr.strip()!r}")
 junk = os.path.join(tmp, "junk.lcm")
 with open(junk, "wb") as j:
@@ -465,7 +466,8 @@ check(r.returncode != 0 and "junk.lcm: not an LCM log" in r.stderr and len(r.std
       and not os.path.exists(os.path.join(tmp, "y.mcap")),
       f"not an LCM log: exit {r.returncode}, {r.stderr.strip()!r}")
 # crafted logs: a residual with a string length of 2^32-1, a truncated
-# event, an event whose data length runs past the end, garbage between events
+# event, garbage after the events (10 bytes), then an event claiming 2 GB of
+# data (its 45 bytes of header and channel skipped as damage)
 crafted = os.path.join(tmp, "crafted.lcm")
 good = lcm.EventLog(crafted, "w", overwrite=True)
 for i in range(50):
@@ -474,14 +476,19 @@ for i in range(50):
 good.write_event(2_000_000, "CONTACTD_CONTACTS", fx.crafted_contacts()[0])
 good.write_event(2_000_001, "CONTACTD_CONTACTS", fx.crafted_contacts()[1])
 good.close()
+sound_bytes = os.path.getsize(crafted)
 with open(crafted, "ab") as j:
     j.write(b"\x00garbage\xed\xa1")
     j.write(b"\xed\xa1\xda\x01" + (7).to_bytes(8, "big") + (1).to_bytes(8, "big") + (17).to_bytes(4, "big") +
             (0x7ffffff0).to_bytes(4, "big") + b"CONTACTD_RESIDUAL")
 r = subprocess.run(["build/bin/contactd-export", crafted, "--mcap", os.path.join(tmp, "c.mcap")],
                    capture_output=True, text=True)
-check(r.returncode == 0 and "Traceback" not in r.stderr and "undecodable" in r.stdout and "ignored" in r.stdout,
-      f"a crafted log: exported what is sound, the rest counted, no traceback ({(r.stdout + r.stderr).strip()[-240:]!r})")
+last = (r.stderr.strip().splitlines() or [""])[-1]
+check(r.returncode == 0 and "Traceback" not in r.stderr and "undecodable" in r.stdout
+      and f"crafted.lcm: 2 damaged region(s) from byte {sound_bytes} " in last and "sync word" in last
+      and f"{10 + 28 + 17} bytes skipped" in last,
+      f"a crafted log: exported what is sound, the damage counted from where it starts, no traceback "
+      f"({(r.stdout + r.stderr).strip()[-240:]!r})")
 only_bad = os.path.join(tmp, "only_bad.lcm")
 b_ = lcm.EventLog(only_bad, "w", overwrite=True)
 b_.write_event(1, "CONTACTD_RESIDUAL", b"\x00" * 12)

@@ -2,7 +2,8 @@
 the demo's helpers) share: the model as the daemon loads it (model.py, from
 `contactd-model info`), the daemon's own reading of a configuration
 (daemon_config.py, from `contactd --check --json`), the colour of each
-segment (colors.py), and a checked reader of LCM logs (lcmlog.py)."""
+segment (colors.py), messages as dicts and numpy columns (messages.py).
+Logs are read with wire/lcmlog.py."""
 import os
 
 HERE = os.path.dirname(os.path.abspath(__file__))

@@ -1,16 +1,19 @@
 /*
- * The event index of an LCM log (the format lcm-logger and `contactd
- * --replay --lcm-log` write), for the Python tools (tools/common/
- * contactd_tools/lcmlog.py loads this through ctypes): a 30 s log holds
- * 260 000 events, which a loop in Python walks in a second; this walks them
- * in milliseconds and the tools look at the events they need only.
+ * The event index of an LCM log (the format lcm-logger, contactd-logger and
+ * `contactd --replay --lcm-log` write): the one reader of that format for
+ * contactd's Python programs (wire/lcmlog.py loads this through ctypes). A
+ * 30 s log holds 260 000 events, which a loop in Python walks in a second;
+ * this walks them in milliseconds and the tools look at the events they
+ * need only.
  *
  * An event is: sync word 0xEDA1DA01, event number (int64), timestamp
  * (int64, µs), channel length (int32), data length (int32), the channel's
  * bytes, the data's bytes; all big-endian. Every length is checked against
- * the bytes that remain before anything is read; a damaged event is
- * skipped by looking for the next sync word (as LCM's own reader does) and
- * counted, never read past the end. Nothing here allocates.
+ * the bytes that remain before anything is read (a channel of 1..255
+ * bytes, data of at most 64 MiB); a damaged event is skipped by looking for
+ * the next sync word (as LCM's own reader does) and counted, never read past
+ * the end; what was wrong at the first damage is kept for the message.
+ * Nothing here allocates.
  */
 #include <stddef.h>
 #include <stdint.h>
@@ -18,7 +21,11 @@
 
 #define LCMLOG_SYNC 0xEDA1DA01u
 #define LCMLOG_HEADER 28
-#define LCMLOG_MAX_CHANNEL 256     /* LCM's own limit is 63 bytes; a longer one is damage */
+#define LCMLOG_MAX_CHANNEL 255     /* LCM's own limit is 63 bytes; a longer one is damage */
+#define LCMLOG_MAX_DATA (64u << 20) /* contactd's messages are a few kB; more is damage */
+
+/* What was wrong where the first damage is (lcmlog_stats.first_why). */
+enum { LCMLOG_OK, LCMLOG_BAD_SYNC, LCMLOG_BAD_CHANNEL_LEN, LCMLOG_BAD_DATA_LEN, LCMLOG_PAST_END };
 
 static uint32_t be32(const uint8_t *p)
 {
@@ -36,6 +43,8 @@ typedef struct {
 	int64_t damaged;          /* places where an event header did not check */
 	int64_t truncated_at;     /* offset of an incomplete last event, -1 if none */
 	int64_t first_damage;     /* offset of the first damaged region, -1 if none */
+	int64_t first_value;      /* the length or sync word found there */
+	int32_t first_why;        /* LCMLOG_BAD_SYNC ... LCMLOG_PAST_END */
 	int32_t nchannels;        /* distinct channel names */
 	int32_t channels_full;    /* more distinct channels than the table holds */
 } lcmlog_stats;
@@ -76,11 +85,20 @@ long lcmlog_index(const uint8_t *buf, size_t len, long cap, int64_t *ts, int32_t
 			break;
 		}
 		const uint8_t *h = buf + off;
-		uint32_t clen = be32(h + 20), dlen = be32(h + 24);
-		if (be32(h) != LCMLOG_SYNC || clen == 0 || clen > LCMLOG_MAX_CHANNEL || (dlen & 0x80000000u)) {
+		uint32_t sync = be32(h), clen = be32(h + 20), dlen = be32(h + 24);
+		int32_t why = sync != LCMLOG_SYNC ? LCMLOG_BAD_SYNC
+			      : clen == 0 || clen > LCMLOG_MAX_CHANNEL ? LCMLOG_BAD_CHANNEL_LEN
+			      : dlen > LCMLOG_MAX_DATA ? LCMLOG_BAD_DATA_LEN : LCMLOG_OK;
+		if (why != LCMLOG_OK) {
 			size_t nx = next_sync(buf, len, off + 1);
-			if (st->first_damage < 0)
+			if (st->first_damage < 0) {
 				st->first_damage = (int64_t)off;
+				st->first_why = why;
+				/* A length as the writer's int32, the sync word as found. */
+				st->first_value = why == LCMLOG_BAD_SYNC ? (int64_t)sync
+						  : why == LCMLOG_BAD_CHANNEL_LEN ? (int64_t)(int32_t)clen
+						  : (int64_t)(int32_t)dlen;
+			}
 			st->damaged++;
 			st->skipped_bytes += (int64_t)(nx - off);
 			off = nx;
@@ -94,8 +112,11 @@ long lcmlog_index(const uint8_t *buf, size_t len, long cap, int64_t *ts, int32_t
 				st->truncated_at = (int64_t)off;
 				break;
 			}
-			if (st->first_damage < 0)
+			if (st->first_damage < 0) {
 				st->first_damage = (int64_t)off;
+				st->first_why = LCMLOG_PAST_END;
+				st->first_value = (int64_t)clen + dlen;
+			}
 			st->damaged++;
 			st->skipped_bytes += (int64_t)(nx - off);
 			off = nx;
