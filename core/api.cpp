@@ -151,8 +151,7 @@ int cd_mass_matrix(const cd_model *m, cd_ws *ws, const double *q, double *M)
 {
     if (!ok_inspect(m, ws, q, M))
         return CD_EINVAL;
-    double zero[CD_MAX_JOINTS] = {};
-    kinematics(*m, *ws, q, zero);
+    kinematics(*m, *ws, q, ws->zero_n);
     crba(*m, *ws);
     for (int i = 0; i < m->n; i++)
         for (int j = 0; j < m->n; j++)
@@ -164,8 +163,7 @@ int cd_gravity(const cd_model *m, cd_ws *ws, const double *q, double *g)
 {
     if (!ok_inspect(m, ws, q, g))
         return CD_EINVAL;
-    double zero[CD_MAX_JOINTS] = {};
-    kinematics(*m, *ws, q, zero);
+    kinematics(*m, *ws, q, ws->zero_n);
     gravity_torque(*m, *ws, g);
     return 0;
 }
@@ -183,9 +181,9 @@ int cd_coriolis_transpose_qd(const cd_model *m, cd_ws *ws, const double *q, cons
 {
     if (!ok_inspect(m, ws, q, ctqd) || !qd)
         return CD_EINVAL;
-    double C[CD_MAX_JOINTS * CD_MAX_JOINTS];
+    std::vector<double> C((size_t)m->n * m->n);   // not real-time
     kinematics(*m, *ws, q, qd);
-    coriolis_matrix(*m, *ws, C);
+    coriolis_matrix(*m, *ws, C.data());
     const int n = m->n;
     for (int i = 0; i < n; i++) {
         double s = 0;

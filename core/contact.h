@@ -60,7 +60,6 @@ extern "C" {
 #endif
 
 #define CD_CONTACT_MAX_SEGMENTS 8   /* = CD_MAX_SEGMENTS */
-#define CD_CONTACT_MAX_JOINTS   16  /* = CD_MAX_JOINTS */
 #define CD_CONTACT_MAX_EVENTS   16  /* events reported per step (2 per segment) */
 
 /* cd_contact.flags */
@@ -156,7 +155,9 @@ typedef struct {
     cd_contact contact[CD_CONTACT_MAX_SEGMENTS]; /* index = segment */
     int nevents;              /* events of this step */
     cd_contact_event event[CD_CONTACT_MAX_EVENTS];
-    uint32_t joint_significant; /* bit j: |r_joint[j]| > the joint's threshold */
+    /* bit j: |r_joint[j]| > the joint's threshold, for the first 64 joints (a
+     * summary: cd_output.r_joint holds every joint's residual). */
+    uint64_t joint_significant;
 } cd_contacts;
 
 #ifdef __cplusplus

@@ -8,11 +8,13 @@
 namespace cd {
 namespace loc {
 
-void joint_check(const Model &m, const PoseSource &nodes, const double *r, cd_contacts *cs)
+void joint_check(const Model &m, const PoseSource &nodes, const double *r, double *scratch, cd_contacts *cs)
 {
     const int n = m.njoints, ns = m.nsegments;
-    double pred[CD_CONTACT_MAX_SEGMENTS][CD_CONTACT_MAX_JOINTS];
-    double tol[CD_CONTACT_MAX_JOINTS];
+    // pred[s] = scratch + s n (the joint torques segment s's contact
+    // predicts), tol = scratch + ns n.
+    auto pred = [&](int s) { return scratch + (size_t)s * n; };
+    double *tol = scratch + (size_t)ns * n;
     bool known[CD_CONTACT_MAX_SEGMENTS], checked[CD_CONTACT_MAX_SEGMENTS];
     bool all_known = true, any = false;
     for (int j = 0; j < n; j++)
@@ -54,7 +56,7 @@ void joint_check(const Model &m, const PoseSource &nodes, const double *r, cd_co
             continue;
         known[s] = true;
         any |= checked[s];
-        joint_torques(m, nodes, link, w, pred[s]);
+        joint_torques(m, nodes, link, w, pred(s));
         const cd_segment_contact_cfg &sc = m.cfg.seg[s];
         for (int j = 0; j < n; j++) {
             if (!m.joint_moves[(size_t)j * m.nlinks + link])
@@ -73,7 +75,7 @@ void joint_check(const Model &m, const PoseSource &nodes, const double *r, cd_co
         double d = r[j];
         for (int s = 0; s < ns; s++)
             if (known[s])
-                d -= pred[s][j];
+                d -= pred(s)[j];
         const double ratio = std::fabs(d) / tol[j];
         if (ratio > worst)
             worst = ratio;
@@ -86,7 +88,7 @@ void joint_check(const Model &m, const PoseSource &nodes, const double *r, cd_co
         cd_contact &c = cs->contact[s];
         int expected = -1;
         for (int j = 0; j < n; j++)
-            if (std::fabs(pred[s][j]) > tol[j])
+            if (std::fabs(pred(s)[j]) > tol[j])
                 expected = j;
         c.flags |= CD_CONTACT_JOINT_CHECKED;
         if (worst > 1)

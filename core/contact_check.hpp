@@ -39,8 +39,9 @@ namespace loc {
 /* The check for the contacts of *cs (flags, link, point, force, wrench as
  * the step left them) against joint residuals r (n): sets JOINT_CHECKED,
  * JOINT_MISMATCH, last_joint, expected_joint and check_ratio of every
- * checked contact (core/contact.h). Tolerances from m.cfg. */
-void joint_check(const Model &m, const PoseSource &nodes, const double *r, cd_contacts *cs);
+ * checked contact (core/contact.h). Tolerances from m.cfg. scratch:
+ * (m.nsegments + 1) × m.njoints doubles (State::scratch). */
+void joint_check(const Model &m, const PoseSource &nodes, const double *r, double *scratch, cd_contacts *cs);
 
 } // namespace loc
 } // namespace cd

@@ -15,7 +15,6 @@
 #include "core/contactd_core.h"
 
 static_assert(CD_CONTACT_MAX_SEGMENTS == CD_MAX_SEGMENTS, "contact.h and contactd_core.h disagree");
-static_assert(CD_CONTACT_MAX_JOINTS == CD_MAX_JOINTS, "contact.h and contactd_core.h disagree");
 
 namespace {
 
@@ -301,9 +300,9 @@ int check_seg(P &p, const cd_segment_contact_cfg &s, const char *prefix, const S
 
 extern "C" void cd_contact_config_defaults(cd_contact_config *cfg, int nsegments, int njoints)
 {
-    memset(cfg, 0, sizeof *cfg);
+    *cfg = cd_contact_config();
     cfg->nsegments = nsegments < 0 ? 0 : nsegments > CD_CONTACT_MAX_SEGMENTS ? CD_CONTACT_MAX_SEGMENTS : nsegments;
-    cfg->njoints = njoints < 0 ? 0 : njoints > CD_CONTACT_MAX_JOINTS ? CD_CONTACT_MAX_JOINTS : njoints;
+    cfg->njoints = njoints < 0 ? 0 : njoints;
     for (int s = 0; s < CD_CONTACT_MAX_SEGMENTS; s++) {
         cd_segment_contact_cfg &c = cfg->seg[s];
         c.force_on = 10.0;
@@ -323,8 +322,7 @@ extern "C" void cd_contact_config_defaults(cd_contact_config *cfg, int nsegments
         c.noise_force = 1.0;
         c.noise_moment = 0.2;
     }
-    for (int j = 0; j < CD_CONTACT_MAX_JOINTS; j++)
-        cfg->joint_threshold[j] = 2.0;
+    cfg->joint_threshold.assign(cfg->njoints, 2.0);
     cfg->graze_chord = 0.002;
     cfg->probe_offset = 0.001;
     cfg->probe_spread = 0.005;
@@ -339,9 +337,9 @@ extern "C" int cd_contact_config_parse(const struct cd_model *m, const char *yam
         return CD_EINVAL;
     P p{yaml_path ? yaml_path : "(config)", doc, err, errlen, 0};
     int nseg = cd_model_segment_count(m), nj = cd_model_joint_count(m);
-    if (nseg > CD_CONTACT_MAX_SEGMENTS || nj > CD_CONTACT_MAX_JOINTS)
-        return failf(p, CD_ERANGE, node, "key 'contact': the model has %d segments and %d joints, at most %d and %d "
-                     "are supported", nseg, nj, CD_CONTACT_MAX_SEGMENTS, CD_CONTACT_MAX_JOINTS);
+    if (nseg > CD_CONTACT_MAX_SEGMENTS)
+        return failf(p, CD_ERANGE, node, "key 'contact': the model has %d segments, at most %d are supported", nseg,
+                     CD_CONTACT_MAX_SEGMENTS);
     cd_contact_config cfg;
     cd_contact_config_defaults(&cfg, nseg, nj);
     if (!node) {
@@ -454,8 +452,8 @@ extern "C" int cd_contact_config_parse(const struct cd_model *m, const char *yam
                 double t;
                 if (get_positive(p, v, "contact.joints.default", "N*m or N", &t))
                     return p.rc;
-                for (int j = 0; j < CD_CONTACT_MAX_JOINTS; j++)
-                    cfg.joint_threshold[j] = t;
+                for (double &x : cfg.joint_threshold)
+                    x = t;
                 return 0;
             }))
             return p.rc;

@@ -55,6 +55,8 @@
 #include <stddef.h>
 #include <yaml.h>
 
+#include <vector>
+
 #include "core/contact.h"
 
 #ifdef __cplusplus
@@ -85,7 +87,7 @@ typedef struct {
     int nsegments;                                     /* = cd_model_segment_count */
     cd_segment_contact_cfg seg[CD_CONTACT_MAX_SEGMENTS]; /* by segment index, defaults applied */
     int njoints;                                       /* = cd_model_joint_count */
-    double joint_threshold[CD_CONTACT_MAX_JOINTS];     /* by joint index */
+    std::vector<double> joint_threshold;               /* by joint index (njoints) */
     double graze_chord;                                /* m */
     double probe_offset;                               /* m, 0 = no probe */
     double probe_spread;                               /* m */
@@ -93,8 +95,8 @@ typedef struct {
     int engine;                                        /* CD_CONTACT_ENGINE_* */
 } cd_contact_config;
 
-/* The built-in values (the comment above), for nsegments segments and
- * njoints joints (each clamped to the maxima). */
+/* The built-in values (the comment above), for nsegments segments (clamped
+ * to CD_CONTACT_MAX_SEGMENTS) and njoints joints. Load time (allocates). */
 void cd_contact_config_defaults(cd_contact_config *cfg, int nsegments, int njoints);
 
 /*
@@ -102,7 +104,7 @@ void cd_contact_config_defaults(cd_contact_config *cfg, int nsegments, int njoin
  * be NULL: no section, defaults only) for model m, whose segments and joints
  * name the keys of `segments:` and `joints:`. yaml_path names the file in
  * messages. On success fills *out and returns 0. On error returns
- * CD_EPARSE (or CD_ERANGE for too many segments/joints, CD_EINVAL for NULL
+ * CD_EPARSE (or CD_ERANGE for too many segments, CD_EINVAL for NULL
  * arguments) and writes "FILE:LINE: key 'contact...': expected ..., got ..."
  * into err (errlen bytes; err may be NULL when errlen is 0).
  * Load time only (allocates nothing itself, not real-time).

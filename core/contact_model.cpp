@@ -84,8 +84,7 @@ extern "C" int cd_localize(const cd_model *m, cd_ws *ws, const double *q, int se
     for (int i = 0; i < 6; i++)
         if (!std::isfinite(wrench[i]))
             return CD_ENUM;
-    double qd[CD_MAX_JOINTS] = {};
-    cd::kinematics(*m, *ws, q, qd);
+    cd::kinematics(*m, *ws, q, ws->zero_n);
     const cd::loc::PoseSource nodes{reinterpret_cast<const unsigned char *>(&ws->ns[0].X0), sizeof(cd::NodeState)};
     memset(out, 0, sizeof *out);
     cd::loc::localize(m->contact_model, segment, wrench, nodes, out);

@@ -40,11 +40,13 @@
 extern "C" {
 #endif
 
-#define CD_MAX_JOINTS   16            /* real (actuated) joints */
+/* The number of joints has no bound: the model takes it at load, the
+ * workspace is sized by it then, and the joint arrays of cd_input and
+ * cd_output are the caller's (n doubles each). Sensors are bounded: the
+ * contact step keeps its segments in fixed arrays and bit masks. */
 #define CD_MAX_SENSORS  8             /* F/T or torque sensors (virtual joints) */
 #define CD_MAX_LINKS    1024          /* links, root included (no array is sized by it) */
 #define CD_MAX_SEGMENTS CD_MAX_SENSORS /* one segment per sensor */
-#define CD_MAX_COORDS   (CD_MAX_JOINTS + 6 * CD_MAX_SENSORS) /* n̄ maximum */
 #define CD_NAME_MAX     64            /* names longer than this are rejected */
 
 /* Error codes (negative). */
@@ -55,7 +57,7 @@ extern "C" {
                             joint/link, sensor joint not fixed, movable joint neither
                             actuated nor locked, non-positive mass, non-physical
                             inertia, kinematic loop, unsupported joint type */
-#define CD_ERANGE  (-5)  /* a fixed maximum (CD_MAX_*) exceeded */
+#define CD_ERANGE  (-5)  /* a fixed maximum (CD_MAX_*, CD_NAME_MAX) exceeded */
 #define CD_ENOMEM  (-6)  /* allocation failed (load time only) */
 #define CD_ENUM    (-7)  /* non-finite input or result in cd_step (input NaN/Inf) */
 
@@ -209,10 +211,13 @@ int cd_ws_set_discretization(cd_ws *ws, int discretization);
  * Returns 0 or CD_EINVAL. */
 int cd_ws_set_detect_gain(cd_ws *ws, double K);
 
+/* One step's inputs. The joint arrays are the caller's, n doubles each
+ * (cd_model_joint_count), in model.joints order; cd_io_new gives storage
+ * for callers that keep none. */
 typedef struct {
-    double q[CD_MAX_JOINTS];   /* joint positions, rad or m, model.joints order */
-    double qd[CD_MAX_JOINTS];  /* joint velocities */
-    double tau[CD_MAX_JOINTS]; /* measured joint torques (motor side of the link) */
+    double *q;                 /* joint positions, rad or m */
+    double *qd;                /* joint velocities */
+    double *tau;               /* measured joint torques (motor side of the link) */
     /* As the device reports it: [f; m] in the device frame, in the device's own
      * sign convention; core applies the sensor's `reports:` convention and
      * mounting rotation from the config. A 1-axis sensor reports its single
@@ -221,8 +226,10 @@ typedef struct {
     double dt;                 /* time since the previous step, s (> 0) */
 } cd_input;
 
+/* One step's outputs. r_joint and r_joint_detect are the caller's arrays of
+ * n doubles (cd_step writes them); the rest is held here. */
 typedef struct {
-    double r_joint[CD_MAX_JOINTS];         /* joint residuals ≈ filtered τ_ext, N·m or N */
+    double *r_joint;                       /* [n] joint residuals ≈ filtered τ_ext, N·m or N */
     /* External wrench on the subtree distal to the sensor, sensor frame,
      * [f; m about sensor origin]. 1-axis sensors: only the moment along the
      * sensing axis is observable; it is returned as [0,0,0, r·axis]. */
@@ -232,12 +239,23 @@ typedef struct {
     /* Detection residuals: the same estimates through the detection gains
      * (observer.detect_gain), faster and noisier; what contact detection
      * runs on. Equal to r_joint / r_sensor_base without detect_gain. */
-    double r_joint_detect[CD_MAX_JOINTS];
+    double *r_joint_detect;                /* [n] */
     double r_sensor_base_detect[CD_MAX_SENSORS][6]; /* base frame, moment about the base origin */
     /* Isolation, detection and localization of this step (core/contact.h):
      * one entry per segment, events with tick stamps. */
     cd_contacts contacts;
 } cd_output;
+
+/* Storage for one step's inputs and outputs sized for m: in.q, in.qd,
+ * in.tau, out.r_joint and out.r_joint_detect point into the same block (n
+ * doubles each); everything is zero, in.dt 1/observer.rate_hz. NULL on
+ * allocation failure. Not real-time (allocates); free with cd_io_free. */
+typedef struct {
+    cd_input in;
+    cd_output out;
+} cd_io;
+cd_io *cd_io_new(const cd_model *m);
+void cd_io_free(cd_io *io);
 
 /*
  * One observer step: forward kinematics, p̄ and n̄ in one forward and one
@@ -250,7 +268,8 @@ typedef struct {
  * estimate is not a filter state: it is returned from the first call on).
  * Real-time safe: no heap, no locks, no printing, bounded time.
  * Returns 0; CD_EINVAL (NULL argument, dt <= 0 or not finite: state unchanged);
- * CD_ENUM (non-finite input: state unchanged, output zeroed).
+ * CD_ENUM (non-finite input: state unchanged, output zeroed: its joint
+ * arrays and every value held in it).
  */
 int cd_step(const cd_model *m, cd_ws *ws, const cd_input *in, cd_output *out);
 
@@ -385,7 +404,7 @@ int cd_ws_payload(const cd_ws *ws, cd_payload *out);
  * reading of the payload link's F/T sensor there, as cd_input.wrench gives
  * it (device frame and convention, bias removed). */
 typedef struct {
-    double q[CD_MAX_JOINTS];
+    const double *q;         /* n joint positions (the caller's array) */
     double wrench[6];
 } cd_payload_pose;
 

@@ -58,12 +58,12 @@ bool update(const cd_segment_contact_cfg &cfg, SegmentState *s, int segment, dou
     return changed;
 }
 
-uint32_t significant_joints(int n, const double *r, const double *threshold)
+uint64_t significant_joints(int n, const double *r, const double *threshold)
 {
-    uint32_t mask = 0;
-    for (int j = 0; j < n && j < 32; j++)
+    uint64_t mask = 0;
+    for (int j = 0; j < n && j < 64; j++)
         if (std::fabs(r[j]) > threshold[j])
-            mask |= 1u << j;
+            mask |= (uint64_t)1 << j;
     return mask;
 }
 

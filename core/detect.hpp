@@ -67,7 +67,7 @@ bool update(const cd_segment_contact_cfg &cfg, SegmentState *s, int segment, dou
             double moment_norm, uint64_t tick, cd_contact_event *ev);
 
 /* Bit j set when |r[j]| > threshold[j], for n joints (n <= 32). */
-uint32_t significant_joints(int n, const double *r, const double *threshold);
+uint64_t significant_joints(int n, const double *r, const double *threshold);
 
 } // namespace det
 } // namespace cd

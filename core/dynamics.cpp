@@ -2,7 +2,9 @@
 // dense on-demand algorithms (CRBA, Coriolis matrix). See core/dynamics.hpp.
 #include "core/dynamics.hpp"
 
+#include <algorithm>
 #include <cmath>
+#include <vector>
 
 #include <Eigen/Cholesky>
 
@@ -149,11 +151,9 @@ void kinematics(const cd_model &m, cd_ws &ws, const double *q, const double *qd)
     r.c = 1;
     r.s = 0;
     // Every joint's sine and cosine first: independent, they overlap.
-    double sn[CD_MAX_JOINTS], cs[CD_MAX_JOINTS];
-    if (m.n <= 8)
-        sincos_all<8>(q, m.n, sn, cs);
-    else
-        sincos_all<CD_MAX_JOINTS>(q, m.n, sn, cs);
+    double *sn = ws.sn, *cs = ws.cs;
+    for (int b = 0; b < m.n; b += 8)
+        sincos_all<8>(q + b, std::min(8, m.n - b), sn + b, cs + b);
     for (int k = 1; k < N; k++) {
         const Node &nd = m.nodes[k];
         NodeState &s = ws.ns[k];
@@ -397,7 +397,7 @@ void crba(const cd_model &m, cd_ws &ws)
 {
     const int N = (int)m.nodes.size();
     const int n = m.n;
-    Mat6 Ic[MAX_NODES];
+    Mat6 *Ic = ws.Ic6;
     for (int k = 0; k < N; k++)
         Ic[k] = k ? ws.inertia[k].matrix() : Mat6::Zero();
     for (int k = N - 1; k >= 1; k--) {
@@ -447,17 +447,17 @@ void sensor_jump_matrix(const cd_model &m, cd_ws &ws)
     // sensor rows M̄_sq, from a joint below the sensor or from the sensor's
     // own subtree for joints above it).
     const int N = (int)m.nodes.size(), n = m.n, nsc = m.nbar - m.n;
-    Inertia Ic[MAX_NODES];
+    Inertia *Ic = ws.Ic;
     for (int k = 1; k < N; k++)
         Ic[k] = ws.inertia[k];   // with the payload, as every pass
     for (int k = N - 1; k >= 1; k--)
         if (m.nodes[k].parent > 0)
             Ic[m.nodes[k].parent] += Ic[k].to_parent(ws.ns[k].X);
-    double Msq[6 * CD_MAX_SENSORS][CD_MAX_JOINTS];
-    for (int r = 0; r < nsc; r++)
-        for (int j = 0; j < n; j++)
-            Msq[r][j] = 0;
-    ws.M.setZero(n, n);
+    // The sensor rows M̄_sq, transposed: Msq(j, r) is row r's entry of joint j
+    // (the right-hand sides of the solve below).
+    MatN &Msq = ws.rhs;
+    Msq.setZero();
+    ws.M.setZero();
     auto project = [&](const Node &nd, const Vec3 &f, const Vec3 &mo) {
         return nd.kind == NodeKind::Revolute ? nd.axis.dot(mo) : nd.axis.dot(f);
     };
@@ -480,11 +480,11 @@ void sensor_jump_matrix(const cd_model &m, cd_ws &ws)
                     ws.M(an.joint, nd.joint) = v;
                 } else if (an.kind == NodeKind::Sensor6) {
                     for (int i = 0; i < 3; i++) {
-                        Msq[an.coord - n + i][nd.joint] = f[i];
-                        Msq[an.coord - n + 3 + i][nd.joint] = mo[i];
+                        Msq(nd.joint, an.coord - n + i) = f[i];
+                        Msq(nd.joint, an.coord - n + 3 + i) = mo[i];
                     }
                 } else if (an.kind == NodeKind::Sensor1) {
-                    Msq[an.coord - n][nd.joint] = an.axis.dot(mo);
+                    Msq(nd.joint, an.coord - n) = an.axis.dot(mo);
                 }
             }
         } else if (nd.sensor >= 0) {
@@ -504,23 +504,18 @@ void sensor_jump_matrix(const cd_model &m, cd_ws &ws)
                     a = m.nodes[a].parent;
                     const Node &an = m.nodes[a];
                     if (an.joint >= 0)
-                        Msq[nd.coord - n + c][an.joint] = project(an, f, mo);
+                        Msq(an.joint, nd.coord - n + c) = project(an, f, mo);
                 }
             }
         }
     }
     // B = M̄_sq M⁻¹: M is symmetric positive definite, so Bᵀ = M⁻¹ M̄_sqᵀ, one
     // Cholesky solve with every sensor coordinate as a right-hand side.
-    using RHS = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, 0, CD_MAX_JOINTS, 6 * CD_MAX_SENSORS>;
-    RHS rhs(n, nsc);
+    ws.llt.compute(ws.M);
+    ws.llt.solveInPlace(Msq);
     for (int r = 0; r < nsc; r++)
         for (int j = 0; j < n; j++)
-            rhs(j, r) = Msq[r][j];
-    Eigen::LLT<MatN> llt(ws.M);
-    llt.solveInPlace(rhs);
-    for (int r = 0; r < nsc; r++)
-        for (int j = 0; j < n; j++)
-            ws.B[r][j] = rhs(j, r);
+            ws.B[(size_t)r * n + j] = Msq(j, r);
 }
 
 void gravity_torque(const cd_model &m, cd_ws &ws, double *g)
@@ -541,10 +536,10 @@ void coriolis_matrix(const cd_model &m, cd_ws &ws, double *Cout)
     const int N = (int)m.nodes.size();
     const int n = m.n;
     // Base-frame (spatial) joint axes s_j, body twists V_b and their rates.
-    Vec6 s0[CD_MAX_JOINTS], sd0[CD_MAX_JOINTS];
-    Vec6 V0[MAX_NODES];
-    Mat6 Xinv[MAX_NODES];   // X_{k←0}: base twists → node k
-    Mat6 Xfwd[MAX_NODES];   // X_{0←k}: node twists → base
+    // On demand, not real-time: the arrays are allocated here.
+    std::vector<Vec6> s0(n), sd0(n), V0(N);
+    std::vector<Mat6> Xinv(N);   // X_{k←0}: base twists → node k
+    std::vector<Mat6> Xfwd(N);   // X_{0←k}: node twists → base
     for (int k = 0; k < N; k++) {
         Xinv[k] = motion_transform(ws.ns[k].X0);
         Xfwd[k] = motion_transform(ws.ns[k].X0.inverse());
@@ -559,9 +554,8 @@ void coriolis_matrix(const cd_model &m, cd_ws &ws, double *Cout)
         s0[nd.joint] = Xfwd[k] * joint_S(nd);
         sd0[nd.joint] = crm(V0[k], s0[nd.joint]);
     }
-    Eigen::Matrix<double, CD_MAX_JOINTS, CD_MAX_JOINTS> C;
-    C.setZero();
-    Eigen::Matrix<double, 6, CD_MAX_JOINTS> Jb, Jdb;
+    Eigen::MatrixXd C = Eigen::MatrixXd::Zero(n, n);
+    Eigen::Matrix<double, 6, Eigen::Dynamic> Jb(6, n), Jdb(6, n);
     for (int b = 1; b < N; b++) {
         if (ws.inertia[b].m == 0 && ws.inertia[b].IO.isZero())
             continue;
@@ -575,7 +569,7 @@ void coriolis_matrix(const cd_model &m, cd_ws &ws, double *Cout)
             }
         }
         Mat6 I0 = Xinv[b].transpose() * ws.inertia[b].matrix() * Xinv[b];
-        Eigen::Matrix<double, 6, CD_MAX_JOINTS> A = I0 * Jdb + crf_matrix(V0[b]) * I0 * Jb;
+        Eigen::Matrix<double, 6, Eigen::Dynamic> A = I0 * Jdb + crf_matrix(V0[b]) * I0 * Jb;
         C += Jb.transpose() * A;
     }
     for (int i = 0; i < n; i++)

@@ -19,14 +19,16 @@
 #ifndef CONTACTD_CORE_DYNAMICS_HPP
 #define CONTACTD_CORE_DYNAMICS_HPP
 
+#include <vector>
+
+#include <Eigen/Cholesky>
+
 #include "core/model.hpp"
 
 namespace cd {
 
-constexpr int MAX_NODES = CD_MAX_JOINTS + CD_MAX_SENSORS + 1;
-
-using MatN = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, 0, CD_MAX_JOINTS, CD_MAX_JOINTS>;
-using VecN = Eigen::Matrix<double, Eigen::Dynamic, 1, 0, CD_MAX_JOINTS, 1>;
+using MatN = Eigen::MatrixXd;
+using VecN = Eigen::VectorXd;
 
 struct NodeState {
     Pose X;        // node in parent frame at the current q
@@ -42,52 +44,86 @@ struct NodeState {
     Vec3 fF, fM;   // transmitted wrench (Newton–Euler only)
 };
 
+// Two doubles as one value: the identification and the detection lane of a
+// coordinate, updated by the same instructions (GCC/Clang vector extension;
+// two lanes of any 128-bit unit, or scalar code where there is none).
+typedef double V2 __attribute__((vector_size(16)));
+
+// The observer's state of one coordinate (core/observer.cpp), kept together
+// so that a coordinate's update reads and writes one place. Lane 0 is the
+// identification residual's, lane 1 the detection residual's.
+struct CoordState {
+    V2 t_prev;        // [τ̄, detection input (median of three, filtered)] of the previous step
+    V2 r;             // [r, rd]: the residuals
+    V2 a;             // [a, ad]: per-step decay of r, rd
+    V2 a0;            // exp(−K/rate_hz): the nominal step's
+    V2 K;             // gains: identification (the model's), detection (the model's, or set)
+    double p_prev;    // p̄ of the previous step
+    double n_prev;    // n̄ of the previous step
+    double t_prev2;   // τ̄ two steps back
+    double vf_s1, vf_s2; // the detection input's velocity-matching filter state
+    double pad_;
+};
+
+// A payload change's Δn̄ on its way through the detection path's median and
+// filter, per coordinate (core/observer.cpp).
+struct PayloadChange {
+    double in, h1, h2, s1, s2, prev;
+};
+
 } // namespace cd
 
+// The workspace: every array sized for its model at cd_ws_new, never again
+// (the step and everything it calls index them and allocate nothing).
 struct cd_ws {
     const cd_model *m;
     int mode;
-    cd::NodeState ns[cd::MAX_NODES];
-    double q[CD_MAX_JOINTS], qd[CD_MAX_JOINTS];
-    double pbar[CD_MAX_COORDS], nbar[CD_MAX_COORDS];
+    cd::NodeState *ns;            // [nnodes]
+    double *q, *qd;               // [n] the last kinematics' inputs
+    double *pbar, *nbar;          // [nbar]
     // observer state (core/observer.cpp)
     bool initialised;
     int discretization;           // cd_discretization of this workspace
-    double p_prev[CD_MAX_COORDS]; // p̄ of the previous step
-    double n_prev[CD_MAX_COORDS]; // n̄ of the previous step
-    double t_prev[CD_MAX_COORDS]; // τ̄ of the previous step
-    double t_prev2[CD_MAX_COORDS];// τ̄ two steps back
-    double tm_prev[CD_MAX_COORDS];// detection input of the previous step (median of three, filtered)
-    double vf_s1[CD_MAX_COORDS], vf_s2[CD_MAX_COORDS]; // its velocity-matching filter state
-    double r[CD_MAX_COORDS];      // identification residuals
-    double rd[CD_MAX_COORDS];     // detection residuals
-    double coef_dt;               // the step for which a[], ad[] hold (0: none)
-    double a[CD_MAX_COORDS], ad[CD_MAX_COORDS]; // per-step decay of r, rd
-    double a0[CD_MAX_COORDS], ad0[CD_MAX_COORDS]; // exp(−K/rate_hz): the nominal step's
-    double gain_detect[CD_MAX_COORDS];            // detection gains (the model's, or set)
+    cd::CoordState *c;            // [nbar]
+    double coef_dt;               // the step for which c[].a, c[].ad hold (0: none)
     // Held actuation: the sensor coordinates' step response to a step of the
-    // joint torques, B = M̄_sq M⁻¹ (rows: sensor coordinates n..n̄-1),
-    // refreshed every kJumpRefreshTicks steps (it moves with q only).
-    double B[6 * CD_MAX_SENSORS][CD_MAX_JOINTS];
+    // joint torques, B = M̄_sq M⁻¹ (rows: sensor coordinates n..n̄-1, row
+    // stride n), refreshed every kJumpRefreshTicks steps (it moves with q only).
+    double *B;                    // [(nbar − n) × n]
     int b_age;                    // steps since B was computed (< 0: never)
-    double q_prev[CD_MAX_JOINTS], qd_prev[CD_MAX_JOINTS]; // inputs of the last step (payload re-base)
+    double *q_prev, *qd_prev;     // [n] inputs of the last step (payload re-base)
     // A payload change's Δn̄ as the detection path's measured inputs show
     // it (median of three, velocity filter): n̄ − (Δn̄ − that) is what the
     // detection innovation compares the filtered readings with until the
     // filter has settled (core/observer.cpp).
     bool pc_active;
-    double pc_in[CD_MAX_COORDS], pc_h1[CD_MAX_COORDS], pc_h2[CD_MAX_COORDS];
-    double pc_s1[CD_MAX_COORDS], pc_s2[CD_MAX_COORDS], pc_prev[CD_MAX_COORDS];
-    // scratch for the baseline mode and the inspection functions
-    cd::MatN M;
-    cd::VecN b, x;
+    cd::PayloadChange *pc;        // [nbar]
+    // Scratch of the step and of the functions it calls: arrays of nbar
+    // doubles (tmp[0..kScratch-1]), and the dense algorithms' matrices.
+    static constexpr int kScratch = 8;
+    double *tmp[kScratch];
+    double *sn, *cs;              // [n] sine and cosine of every joint (kinematics)
+    const double *zero_n;         // [n] zeros (joint velocities or accelerations of none)
+    cd::Mat6 *Ic6;                // [nnodes] composite inertias (crba)
+    cd::MatN M;                   // n × n
+    cd::VecN b, x;                // n
+    Eigen::LLT<cd::MatN> llt;     // of M (baseline mode, B)
+    cd::MatN rhs;                 // n × (nbar − n): B's right-hand sides
+    cd::Inertia *Ic;              // [nnodes] composite inertias (B)
     bool have_pose;               // ns[].X0 holds a step's kinematics
     // The node inertias every algorithm uses: the model's, with the active
     // payload added to its node (core/payload.cpp).
-    cd::Inertia inertia[cd::MAX_NODES];
+    cd::Inertia *inertia;         // [nnodes]
     cd_payload payload;           // the active payload (mass 0: none)
     int payload_node;             // node carrying it, -1 none
     cd::loc::State contact;       // detection state of the contact step (core/localize.hpp)
+    // Storage behind the pointers above.
+    std::vector<cd::NodeState> ns_store;
+    std::vector<cd::CoordState> c_store;
+    std::vector<cd::PayloadChange> pc_store;
+    std::vector<cd::Inertia> inertia_store, Ic_store;
+    std::vector<cd::Mat6> Ic6_store;
+    std::vector<double> d_store;
 };
 
 namespace cd {

@@ -798,9 +798,6 @@ void build(Ctx &c, const Cfg &cfg, cd_model &m)
     std::vector<Role> role(R.joints.size(), NONE);
     std::vector<int> joint_of(R.joints.size(), -1), sensor_of(R.joints.size(), -1);
     std::vector<double> locked_value(R.joints.size(), 0.0);
-    if (cfg.joints.size() > CD_MAX_JOINTS)
-        c.fail(CD_ERANGE, cfg.joint_lines[CD_MAX_JOINTS], "key 'model.joints': expected at most %d joints, got %zu",
-               CD_MAX_JOINTS, cfg.joints.size());
     if (cfg.sensors.size() > CD_MAX_SENSORS)
         c.fail(CD_ERANGE, cfg.sensors[CD_MAX_SENSORS].line,
                "key 'model.sensors': expected at most %d sensors, got %zu", CD_MAX_SENSORS, cfg.sensors.size());
@@ -1117,6 +1114,8 @@ void build(Ctx &c, const Cfg &cfg, cd_model &m)
 
     // Gains.
     c.file = yaml_file;
+    m.gain.assign(m.nbar, 0.0);
+    m.gain_detect.assign(m.nbar, 0.0);
     for (int i = 0; i < m.n; i++)
         m.gain[i] = cfg.gain_joints;
     for (int i = m.n; i < m.nbar; i++)
@@ -1167,6 +1166,7 @@ void build(Ctx &c, const Cfg &cfg, cd_model &m)
         m.gain_detect[i] = cfg.detect_gain > 0 ? cfg.detect_gain : m.gain[i];
     m.discretization = cfg.discretization;
     if (cfg.vf_type) {
+        m.vf_identity = false;
         if (!(cfg.vf_cutoff < 0.5 * cfg.rate_hz))
             c.fail(CD_EPARSE, 0, "key 'observer.velocity_filter.cutoff_hz': expected below half of rate_hz (%g Hz), "
                    "got %g Hz", 0.5 * cfg.rate_hz, cfg.vf_cutoff);

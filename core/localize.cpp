@@ -81,9 +81,8 @@ int build(const Desc &d, const cd_contact_config &cfg, Model *out, char *err, si
     m.nlinks = d.nlinks;
     m.nsegments = d.nsegments;
     m.njoints = d.njoints;
-    if (d.nsegments > CD_CONTACT_MAX_SEGMENTS || d.njoints > CD_CONTACT_MAX_JOINTS)
-        return failf(err, errlen, "contact model: %d segments / %d joints exceed %d / %d", d.nsegments,
-                     d.njoints, CD_CONTACT_MAX_SEGMENTS, CD_CONTACT_MAX_JOINTS);
+    if (d.nsegments > CD_CONTACT_MAX_SEGMENTS)
+        return failf(err, errlen, "contact model: %d segments exceed %d", d.nsegments, CD_CONTACT_MAX_SEGMENTS);
     if (cfg.nsegments != d.nsegments || cfg.njoints != d.njoints)
         return failf(err, errlen, "contact model: configuration for %d segments / %d joints, model has %d / %d",
                      cfg.nsegments, cfg.njoints, d.nsegments, d.njoints);
@@ -200,6 +199,7 @@ void init(State *s, const Model &m)
 {
     for (int k = 0; k < CD_CONTACT_MAX_SEGMENTS; k++)
         s->cfg[k] = m.cfg.seg[k];
+    s->scratch.assign((size_t)(m.nsegments + 1) * (size_t)m.njoints, 0.0);
     reset(s);
 }
 
@@ -573,8 +573,8 @@ void step(const Model &m, State *st, const double (*r_sensor_base)[6], const dou
         out->contact[s].link = out->contact[s].exit_link = -1;
         out->contact[s].last_joint = out->contact[s].expected_joint = -1;
     }
-    out->joint_significant = det::significant_joints(m.njoints, r_joint, m.cfg.joint_threshold);
-    joint_check(m, nodes, r_joint, out);
+    out->joint_significant = det::significant_joints(m.njoints, r_joint, m.cfg.joint_threshold.data());
+    joint_check(m, nodes, r_joint, st->scratch.data(), out);
 }
 
 void step(const Model &m, State *st, const double (*r_sensor_base)[6], const double *r_joint,

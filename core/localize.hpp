@@ -124,10 +124,12 @@ struct State {
     det::SegmentState seg[CD_CONTACT_MAX_SEGMENTS];
     uint64_t tick;
     cd_segment_contact_cfg cfg[CD_CONTACT_MAX_SEGMENTS];
+    std::vector<double> scratch;   /* the joint check's, (nsegments + 1) × njoints, sized by init() */
 };
 
 /* Start a workspace's state: thresholds from the model's configuration,
- * detection reset. */
+ * detection reset, the step's scratch sized for the model (allocates: load
+ * time). */
 void init(State *s, const Model &m);
 
 /* Detection and the tick restart; thresholds are kept. */

@@ -104,13 +104,14 @@ struct cd_model {
     cd::Vec3 gravity = cd::Vec3(0, 0, -9.81); // base frame
     double rate_hz = 8000;
     int mode = CD_MODE_EXTENDED;
-    double gain[CD_MAX_COORDS] = {};          // 1/s per coordinate (identification residuals)
-    double gain_detect[CD_MAX_COORDS] = {};   // 1/s per coordinate (detection residuals)
+    std::vector<double> gain;                 // [nbar] 1/s per coordinate (identification residuals)
+    std::vector<double> gain_detect;          // [nbar] 1/s per coordinate (detection residuals)
     int discretization = CD_DISCRETE_ZOH;     // observer.discretization
     // observer.velocity_filter: the joint modules' velocity filter, applied to
     // the measured torques and wrenches of the detection innovation (a biquad,
     // bilinear and prewarped; identity when absent).
     double vf_b[3] = {1, 0, 0}, vf_a[2] = {0, 0};
+    bool vf_identity = true;                  // no velocity_filter: the step skips it
     double total_mass = 0;
     std::vector<double> segment_mass;
     // payloads: presets (validated at load), the default link, the limits,

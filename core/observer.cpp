@@ -89,6 +89,8 @@
 // term).
 #include <algorithm>
 #include <cmath>
+#include <cstdint>
+#include <cstdlib>
 #include <cstring>
 
 #include <Eigen/Cholesky>
@@ -104,22 +106,68 @@ extern "C" cd_ws *cd_ws_new(const cd_model *m)
     cd_ws *ws = new (std::nothrow) cd_ws();
     if (!ws)
         return nullptr;
-    ws->m = m;
-    ws->mode = m->mode;
-    ws->M.setZero(m->n, m->n);   // reserve the fixed-capacity storage size
-    ws->b.setZero(m->n);
-    ws->x.setZero(m->n);
+    try {
+        const int n = m->n, nbar = m->nbar, N = (int)m->nodes.size(), nsc = nbar - n;
+        ws->m = m;
+        ws->mode = m->mode;
+        // Every array sized now, for this model; nothing is sized again.
+        ws->ns_store.assign(N, NodeState());
+        ws->c_store.assign(nbar, CoordState());
+        ws->pc_store.assign(nbar, PayloadChange());
+        ws->inertia_store.assign(N, Inertia());
+        ws->Ic_store.assign(N, Inertia());
+        ws->Ic6_store.assign(N, Mat6::Zero());
+        // Each array starts on a 64-byte line (8 doubles): the step reads
+        // pairs of them as two-lane values.
+        auto line = [](size_t k) { return (k + 7) / 8 * 8; };
+        const size_t nd = 7 * line(n) + 2 * line(nbar) + line((size_t)nsc * n) + cd_ws::kScratch * line(nbar) + 8;
+        ws->d_store.assign(nd, 0.0);
+        double *d = ws->d_store.data();
+        d += (8 - ((uintptr_t)d / sizeof(double)) % 8) % 8;
+        auto take = [&](size_t k) {
+            double *p = d;
+            d += line(k);
+            return p;
+        };
+        ws->q = take(n);
+        ws->qd = take(n);
+        ws->q_prev = take(n);
+        ws->qd_prev = take(n);
+        ws->pbar = take(nbar);
+        ws->nbar = take(nbar);
+        ws->B = take((size_t)nsc * n);
+        for (double *&t : ws->tmp)
+            t = take(nbar);
+        ws->zero_n = take(n);
+        ws->sn = take(n);
+        ws->cs = take(n);
+        ws->Ic6 = ws->Ic6_store.data();
+        ws->ns = ws->ns_store.data();
+        ws->c = ws->c_store.data();
+        ws->pc = ws->pc_store.data();
+        ws->inertia = ws->inertia_store.data();
+        ws->Ic = ws->Ic_store.data();
+        ws->M.setZero(n, n);
+        ws->b.setZero(n);
+        ws->x.setZero(n);
+        ws->llt = Eigen::LLT<MatN>(n);
+        ws->rhs.setZero(n, nsc);
+        cd::loc::init(&ws->contact, m->contact_model);
+    } catch (const std::bad_alloc &) {
+        delete ws;
+        return nullptr;
+    }
     ws->initialised = false;
     ws->discretization = m->discretization;
     ws->coef_dt = 0;
     ws->b_age = -1;
+    ws->pc_active = false;
     for (int i = 0; i < m->nbar; i++) {
-        ws->gain_detect[i] = m->gain_detect[i];
-        ws->a0[i] = std::exp(-m->gain[i] / m->rate_hz);
-        ws->ad0[i] = std::exp(-m->gain_detect[i] / m->rate_hz);
+        CoordState &c = ws->c[i];
+        c.K = V2{m->gain[i], m->gain_detect[i]};
+        c.a0 = V2{std::exp(-m->gain[i] / m->rate_hz), std::exp(-m->gain_detect[i] / m->rate_hz)};
     }
     ws->have_pose = false;
-    cd::loc::init(&ws->contact, m->contact_model);
     cd::payload_init(*m, *ws);
     return ws;
 }
@@ -162,14 +210,36 @@ extern "C" int cd_ws_set_detect_gain(cd_ws *ws, double K)
     if (!ws || !(K > 0) || !std::isfinite(K))
         return CD_EINVAL;
     for (int i = 0; i < ws->m->nbar; i++) {
-        ws->gain_detect[i] = K;
-        ws->ad0[i] = std::exp(-K / ws->m->rate_hz);
+        ws->c[i].K[1] = K;
+        ws->c[i].a0[1] = std::exp(-K / ws->m->rate_hz);
     }
     ws->coef_dt = 0;
     ws->initialised = false;
     cd::loc::reset(&ws->contact);
     return 0;
 }
+
+extern "C" cd_io *cd_io_new(const cd_model *m)
+{
+    if (!m)
+        return nullptr;
+    const size_t n = (size_t)m->n;
+    // One block: the struct, then the five joint arrays.
+    void *p = calloc(1, sizeof(cd_io) + 5 * n * sizeof(double));
+    if (!p)
+        return nullptr;
+    cd_io *io = static_cast<cd_io *>(p);
+    double *d = reinterpret_cast<double *>(io + 1);
+    io->in.q = d;
+    io->in.qd = d + n;
+    io->in.tau = d + 2 * n;
+    io->out.r_joint = d + 3 * n;
+    io->out.r_joint_detect = d + 4 * n;
+    io->in.dt = 1.0 / m->rate_hz;
+    return io;
+}
+
+extern "C" void cd_io_free(cd_io *io) { free(io); }
 
 // exp(−x) for the decay factors: the nominal step's factor is cached, and a
 // step that differs by a few microseconds (a measured dt) is corrected by a
@@ -187,6 +257,19 @@ static inline double decay_ratio(double x)
 // a normal operation on x86: below 1e-200 it is zero.
 static inline double flush(double x) { return std::fabs(x) < 1e-200 ? 0.0 : x; }
 
+typedef long long V2i __attribute__((vector_size(16)));
+
+// flush() of both lanes (NaN kept, as flush keeps it).
+static inline V2 flush(V2 x)
+{
+    const V2i abs_mask = {0x7fffffffffffffffLL, 0x7fffffffffffffffLL};
+    const V2 ax = (V2)((V2i)x & abs_mask);
+    const V2i tiny = ax < (V2){1e-200, 1e-200};
+    return (V2)((V2i)x & ~tiny);
+}
+
+static inline V2 splat(double x) { return V2{x, x}; }
+
 static inline double median3(double a, double b, double c)
 {
     return std::max(std::min(a, b), std::min(std::max(a, b), c));
@@ -199,15 +282,15 @@ static void update_coefficients(const cd_model &m, cd_ws &ws, int nc, double dt)
         return;
     if (ws.discretization == CD_DISCRETE_TRAPEZOID) {
         for (int i = 0; i < nc; i++) {
-            double h = 0.5 * m.gain[i] * dt, hd = 0.5 * ws.gain_detect[i] * dt;
-            ws.a[i] = (1 - h) / (1 + h);
-            ws.ad[i] = (1 - hd) / (1 + hd);
+            CoordState &c = ws.c[i];
+            const V2 h = 0.5 * dt * c.K;
+            c.a = (1 - h) / (1 + h);
         }
     } else {
         const double dt0 = 1.0 / m.rate_hz;
         for (int i = 0; i < nc; i++) {
-            ws.a[i] = ws.a0[i] * decay_ratio(m.gain[i] * (dt - dt0));
-            ws.ad[i] = ws.ad0[i] * decay_ratio(ws.gain_detect[i] * (dt - dt0));
+            CoordState &c = ws.c[i];
+            c.a = c.a0 * V2{decay_ratio(c.K[0] * (dt - dt0)), decay_ratio(c.K[1] * (dt - dt0))};
         }
     }
     ws.coef_dt = dt;
@@ -215,13 +298,45 @@ static void update_coefficients(const cd_model &m, cd_ws &ws, int nc, double dt)
 
 static bool finite_input(const cd_model &m, const cd_input &in)
 {
-    double acc = 0;
-    for (int j = 0; j < m.n; j++)
-        acc += in.q[j] * 0 + in.qd[j] * 0 + in.tau[j] * 0;
+    // x·0 is 0 for finite x and NaN otherwise; independent sums, no chain.
+    double a = 0, b = 0, c = 0, d = 0;
+    for (int j = 0; j < m.n; j++) {
+        a += in.q[j] * 0;
+        b += in.qd[j] * 0;
+        c += in.tau[j] * 0;
+    }
     for (size_t s = 0; s < m.sensors.size(); s++)
         for (int i = 0; i < 6; i++)
-            acc += in.wrench[s][i] * 0;
-    return acc == 0;   // any NaN or Inf makes the sum NaN
+            d += in.wrench[s][i] * 0;
+    return (a + b) + (c + d) == 0;   // any NaN or Inf makes a sum NaN
+}
+
+// jump[r] = Σ_j B[r][j] dtau[j] for the nsc rows of B (row stride n), three
+// rows at a time (independent sums share each dtau[j]); N > 0: n = N known
+// at compile time (the loops unrolled), N = 0: any n.
+template <int N>
+static void jump_rows(const double *B, int n, int nsc, const V2 *dtau, V2 *jump)
+{
+    if (N > 0)
+        n = N;
+    int r = 0;
+    for (; r + 3 <= nsc; r += 3, B += 3 * n) {
+        V2 a0 = splat(0), a1 = splat(0), a2 = splat(0);
+        for (int j = 0; j < n; j++) {
+            a0 += B[j] * dtau[j];
+            a1 += B[n + j] * dtau[j];
+            a2 += B[2 * n + j] * dtau[j];
+        }
+        jump[r] = a0;
+        jump[r + 1] = a1;
+        jump[r + 2] = a2;
+    }
+    for (; r < nsc; r++, B += n) {
+        V2 a = splat(0);
+        for (int j = 0; j < n; j++)
+            a += B[j] * dtau[j];
+        jump[r] = a;
+    }
 }
 
 // Measured virtual-joint forces τ_s (P on D, sensor frame) from the device values.
@@ -242,14 +357,64 @@ static void sensor_forces(const cd_model &m, const cd_input &in, double *tau_bar
     }
 }
 
+static void zero_output(const cd_model &m, cd_output *out)
+{
+    double *rj = out->r_joint, *rjd = out->r_joint_detect;
+    memset(out, 0, sizeof *out);
+    out->r_joint = rj;
+    out->r_joint_detect = rjd;
+    for (int j = 0; j < m.n; j++)
+        rj[j] = rjd[j] = 0;
+}
+
+namespace {
+
+// How a coordinate's step integrates its input (see the top).
+enum class Rule { Trapezoid, HeldJoint, HeldSensor };
+
+// One coordinate's update at both bandwidths from one innovation pass:
+// ∫(τ̄ − n̄)dt from the samples (identification) and from the detection
+// inputs (median of three, filtered), the mean external force of the step,
+// and the residual filters r = a r + (1 − a) e. `jump`, `jump_m`: the F/T
+// reading's jump with this tick's actuation step (HeldSensor only).
+// Lanes [identification, detection] throughout: the inputs u = [τ̄, the
+// detection input], the load n̄ (the detection lane less nd_corr), jump =
+// [B Δτ, B Δτ_m] (HeldSensor only).
+template <Rule R>
+inline void update(CoordState &c, double pbar, double nbar, V2 u, double nd_corr, V2 jump, double dt, double h,
+                   double inv_dt)
+{
+    const double n_int = h * (nbar + c.n_prev);
+    const V2 n2 = V2{n_int, n_int - nd_corr};
+    V2 ui;
+    if (R == Rule::Trapezoid)
+        ui = h * (u + c.t_prev) - n2;
+    else if (R == Rule::HeldJoint)
+        ui = dt * c.t_prev - n2;
+    else
+        ui = h * (u + c.t_prev - jump) - n2;
+    const V2 e = (splat(pbar - c.p_prev) - ui) * inv_dt;
+    // Both rules have the form r = a r + (1 − a) e (for Tustin,
+    // KΔt/(1 + KΔt/2) = 1 − a with a = (1 − KΔt/2)/(1 + KΔt/2)).
+    c.r = flush(c.a * c.r + (1 - c.a) * e);
+    c.p_prev = pbar;
+    c.n_prev = nbar;
+    c.t_prev2 = c.t_prev[0];
+    c.t_prev = u;
+}
+
+} // namespace
+
 int cd::observer_step(const cd_model *mp, cd_ws *ws, const cd_input *in, cd_output *out)
 {
     if (!mp || !ws || !in || !out || ws->m != mp || !(in->dt > 0) || !std::isfinite(in->dt))
         return CD_EINVAL;
     const cd_model &m = *mp;
     const int n = m.n, ns = (int)m.sensors.size();
+    if (n > 0 && (!in->q || !in->qd || !in->tau || !out->r_joint || !out->r_joint_detect))
+        return CD_EINVAL;
     if (!finite_input(m, *in)) {
-        memset(out, 0, sizeof *out);
+        zero_output(m, out);
         return CD_ENUM;
     }
     const int mode = ws->mode;
@@ -259,7 +424,7 @@ int cd::observer_step(const cd_model *mp, cd_ws *ws, const cd_input *in, cd_outp
     kinematics(m, *ws, in->q, in->qd);
     momentum_pass(m, *ws, joints_only);
 
-    double tau_bar[CD_MAX_COORDS];
+    double *tau_bar = ws->tmp[0];
     for (int j = 0; j < n; j++)
         tau_bar[j] = in->tau[j];
     if (!joints_only)
@@ -274,33 +439,45 @@ int cd::observer_step(const cd_model *mp, cd_ws *ws, const cd_input *in, cd_outp
     // the held-input rule would hold the last sample over the whole gap, the
     // trapezoid of the two samples at its ends is the better estimate then.
     const bool zoh = ws->discretization == CD_DISCRETE_ZOH && dt <= 2.0 / m.rate_hz;
+    CoordState *cs = ws->c;
     if (!ws->initialised) {
         for (int i = 0; i < m.nbar; i++) {
-            ws->p_prev[i] = ws->pbar[i];
-            ws->n_prev[i] = ws->nbar[i];
-            ws->t_prev[i] = ws->t_prev2[i] = ws->tm_prev[i] = i < nc ? tau_bar[i] : 0;
+            CoordState &c = cs[i];
+            c.p_prev = ws->pbar[i];
+            c.n_prev = ws->nbar[i];
+            const double t0 = i < nc ? tau_bar[i] : 0;
+            c.t_prev = splat(t0);
+            c.t_prev2 = t0;
             // The matching filter at rest on the first sample (DF2T states).
-            ws->vf_s1[i] = (1 - m.vf_b[0]) * ws->tm_prev[i];
-            ws->vf_s2[i] = (m.vf_b[2] - m.vf_a[1]) * ws->tm_prev[i];
-            ws->r[i] = 0;
-            ws->rd[i] = 0;
+            c.vf_s1 = (1 - m.vf_b[0]) * t0;
+            c.vf_s2 = (m.vf_b[2] - m.vf_a[1]) * t0;
+            c.r = splat(0);
         }
         ws->b_age = -1;
         ws->pc_active = false;
         ws->initialised = true;
     } else {
         update_coefficients(m, *ws, nc, dt);
-        // Medians of three samples for the detection innovation.
-        double tm[CD_MAX_COORDS];
-        for (int i = 0; i < nc; i++) {
-            const double x = median3(tau_bar[i], ws->t_prev[i], ws->t_prev2[i]);
-            const double y = m.vf_b[0] * x + ws->vf_s1[i];
-            ws->vf_s1[i] = flush(m.vf_b[1] * x - m.vf_a[0] * y + ws->vf_s2[i]);
-            ws->vf_s2[i] = flush(m.vf_b[2] * x - m.vf_a[1] * y);
-            tm[i] = y;
+        // Medians of three samples for the detection innovation, through
+        // the velocity filter when there is one.
+        double *tm = ws->tmp[1];
+        if (m.vf_identity) {
+            for (int i = 0; i < nc; i++)
+                tm[i] = median3(tau_bar[i], cs[i].t_prev[0], cs[i].t_prev2);
+        } else {
+            const double b0 = m.vf_b[0], b1 = m.vf_b[1], b2 = m.vf_b[2], a1 = m.vf_a[0], a2 = m.vf_a[1];
+            for (int i = 0; i < nc; i++) {
+                CoordState &c = cs[i];
+                const double x = median3(tau_bar[i], c.t_prev[0], c.t_prev2);
+                const double y = b0 * x + c.vf_s1;
+                c.vf_s1 = flush(b1 * x - a1 * y + c.vf_s2);
+                c.vf_s2 = flush(b2 * x - a2 * y);
+                tm[i] = y;
+            }
         }
-        // The F/T readings' jump with this tick's actuation step (both series).
-        double jump[6 * CD_MAX_SENSORS], jump_m[6 * CD_MAX_SENSORS];
+        // The F/T readings' jump with this tick's actuation step (both
+        // series): [B Δτ, B Δτ_m], one pass over B's rows.
+        V2 *jump = reinterpret_cast<V2 *>(ws->tmp[2]) - n;   // jump[n..nc-1]: in tmp[2] and tmp[3]
         const int nsc = nc - n;
         if (zoh && nsc > 0) {
             if (ws->b_age < 0 || ws->b_age >= kJumpRefreshTicks - 1) {
@@ -309,37 +486,34 @@ int cd::observer_step(const cd_model *mp, cd_ws *ws, const cd_input *in, cd_outp
             } else {
                 ws->b_age++;
             }
-            double dtau[CD_MAX_JOINTS], dtau_m[CD_MAX_JOINTS];
-            for (int j = 0; j < n; j++) {
-                dtau[j] = tau_bar[j] - ws->t_prev[j];
-                dtau_m[j] = tm[j] - ws->tm_prev[j];
-            }
-            for (int r = 0; r < nsc; r++) {
-                double acc = 0, acc_m = 0;
-                for (int j = 0; j < n; j++) {
-                    acc += ws->B[r][j] * dtau[j];
-                    acc_m += ws->B[r][j] * dtau_m[j];
-                }
-                jump[r] = acc;
-                jump_m[r] = acc_m;
-            }
+            V2 *dtau = reinterpret_cast<V2 *>(ws->tmp[4]);   // tmp[4], tmp[5]
+            for (int j = 0; j < n; j++)
+                dtau[j] = V2{tau_bar[j], tm[j]} - cs[j].t_prev;
+            // The arms' sizes get kernels of their own (n known at compile time).
+            if (n == 7)
+                jump_rows<7>(ws->B, n, nsc, dtau, jump + n);
+            else if (n == 6)
+                jump_rows<6>(ws->B, n, nsc, dtau, jump + n);
+            else
+                jump_rows<0>(ws->B, n, nsc, dtau, jump + n);
         }
-        const double h = 0.5 * dt;
+        const double h = 0.5 * dt, inv_dt = 1.0 / dt;
         // A payload change's load as the filtered readings show it so far
         // (see the top): nd = n̄ − c, c the part not yet through.
-        double nd_corr[CD_MAX_COORDS];
+        double *nd_corr = ws->tmp[6];
         if (ws->pc_active) {
             double worst = 0;
             for (int i = 0; i < nc; i++) {
-                const double x = median3(ws->pc_in[i], ws->pc_h1[i], ws->pc_h2[i]);
-                const double y = m.vf_b[0] * x + ws->pc_s1[i];
-                ws->pc_s1[i] = m.vf_b[1] * x - m.vf_a[0] * y + ws->pc_s2[i];
-                ws->pc_s2[i] = m.vf_b[2] * x - m.vf_a[1] * y;
-                ws->pc_h2[i] = ws->pc_h1[i];
-                ws->pc_h1[i] = ws->pc_in[i];
-                const double c = ws->pc_in[i] - y;
-                nd_corr[i] = h * (c + ws->pc_prev[i]);
-                ws->pc_prev[i] = c;
+                PayloadChange &p = ws->pc[i];
+                const double x = median3(p.in, p.h1, p.h2);
+                const double y = m.vf_b[0] * x + p.s1;
+                p.s1 = m.vf_b[1] * x - m.vf_a[0] * y + p.s2;
+                p.s2 = m.vf_b[2] * x - m.vf_a[1] * y;
+                p.h2 = p.h1;
+                p.h1 = p.in;
+                const double c = p.in - y;
+                nd_corr[i] = h * (c + p.prev);
+                p.prev = c;
                 worst = std::max(worst, std::fabs(c));
             }
             if (worst < 1e-12)
@@ -348,60 +522,42 @@ int cd::observer_step(const cd_model *mp, cd_ws *ws, const cd_input *in, cd_outp
             for (int i = 0; i < nc; i++)
                 nd_corr[i] = 0;
         }
-        for (int i = 0; i < nc; i++) {
-            // ∫ (τ̄ − n̄) dt over the step, from the samples and from their medians.
-            const double n_int = h * (ws->nbar[i] + ws->n_prev[i]);
-            const double nd_int = n_int - nd_corr[i];
-            double u_int, um_int;
-            if (!zoh) {
-                u_int = h * (tau_bar[i] + ws->t_prev[i]) - n_int;
-                um_int = h * (tm[i] + ws->tm_prev[i]) - nd_int;
-            } else if (i < n) {
-                u_int = dt * ws->t_prev[i] - n_int;
-                um_int = dt * ws->tm_prev[i] - nd_int;
-            } else {
-                u_int = h * (tau_bar[i] + ws->t_prev[i] - jump[i - n]) - n_int;
-                um_int = h * (tm[i] + ws->tm_prev[i] - jump_m[i - n]) - nd_int;
-            }
-            const double dp = ws->pbar[i] - ws->p_prev[i];
-            const double e = (dp - u_int) / dt, em = (dp - um_int) / dt;
-            // Both rules have the form r = a r + (1 − a) e (for Tustin,
-            // KΔt/(1 + KΔt/2) = 1 − a with a = (1 − KΔt/2)/(1 + KΔt/2)).
-            const double a = ws->a[i], ad = ws->ad[i];
-            ws->r[i] = flush(a * ws->r[i] + (1 - a) * e);
-            ws->rd[i] = flush(ad * ws->rd[i] + (1 - ad) * em);
-            ws->p_prev[i] = ws->pbar[i];
-            ws->n_prev[i] = ws->nbar[i];
-            ws->t_prev2[i] = ws->t_prev[i];
-            ws->t_prev[i] = tau_bar[i];
-            ws->tm_prev[i] = tm[i];
+        const double *pb = ws->pbar, *nb = ws->nbar;
+        const V2 none = splat(0);
+        if (!zoh) {
+            for (int i = 0; i < nc; i++)
+                update<Rule::Trapezoid>(cs[i], pb[i], nb[i], V2{tau_bar[i], tm[i]}, nd_corr[i], none, dt, h, inv_dt);
+        } else {
+            for (int i = 0; i < n; i++)
+                update<Rule::HeldJoint>(cs[i], pb[i], nb[i], V2{tau_bar[i], tm[i]}, nd_corr[i], none, dt, h, inv_dt);
+            for (int i = n; i < nc; i++)
+                update<Rule::HeldSensor>(cs[i], pb[i], nb[i], V2{tau_bar[i], tm[i]}, nd_corr[i], jump[i], dt, h,
+                                         inv_dt);
         }
     }
 
-    for (int j = 0; j < n; j++)
-        out->r_joint[j] = ws->r[j];
-    for (int j = n; j < CD_MAX_JOINTS; j++)
-        out->r_joint[j] = 0;
-    for (int j = 0; j < CD_MAX_JOINTS; j++)
-        out->r_joint_detect[j] = j < n ? ws->rd[j] : 0;
+    for (int j = 0; j < n; j++) {
+        out->r_joint[j] = cs[j].r[0];
+        out->r_joint_detect[j] = cs[j].r[1];
+    }
 
     // Baseline: q̈̂ = M⁻¹(τ + r − (Cq̇ + g)), Newton–Euler predicts every
     // sensor's transmitted wrench; residual = prediction − measurement.
-    double base_res[CD_MAX_SENSORS][6] = {};
+    double base_res[CD_MAX_SENSORS][6];
     if (mode == CD_MODE_BASELINE && ns > 0) {
-        double zero[CD_MAX_JOINTS] = {};
-        double bias[CD_MAX_JOINTS];
-        newton_euler(m, *ws, zero, bias);
+        double *bias = ws->tmp[1];
+        newton_euler(m, *ws, ws->zero_n, bias);
         crba(m, *ws);
         for (int j = 0; j < n; j++)
-            ws->b[j] = in->tau[j] + ws->r[j] - bias[j];
-        Eigen::LLT<MatN> llt(ws->M);
-        ws->x = llt.solve(ws->b);
-        double qdd[CD_MAX_JOINTS];
+            ws->b[j] = in->tau[j] + cs[j].r[0] - bias[j];
+        ws->llt.compute(ws->M);
+        ws->x = ws->b;
+        ws->llt.solveInPlace(ws->x);
+        double *qdd = ws->tmp[2];
         for (int j = 0; j < n; j++)
             qdd[j] = ws->x[j];
         newton_euler(m, *ws, qdd, nullptr);
-        double meas[CD_MAX_COORDS];
+        double *meas = ws->tmp[3];
         sensor_forces(m, *in, meas);
         for (int s = 0; s < ns; s++) {
             const Sensor &S = m.sensors[s];
@@ -413,8 +569,10 @@ int cd::observer_step(const cd_model *mp, cd_ws *ws, const cd_input *in, cd_outp
                 }
             } else {
                 double r = S.axis.dot(st.fM) - meas[S.coord];
-                for (int i = 0; i < 3; i++)
+                for (int i = 0; i < 3; i++) {
+                    base_res[s][i] = 0;
                     base_res[s][3 + i] = r * S.axis[i];
+                }
             }
         }
     }
@@ -435,15 +593,15 @@ int cd::observer_step(const cd_model *mp, cd_ws *ws, const cd_input *in, cd_outp
         if (mode == CD_MODE_EXTENDED) {
             if (S.kind == CD_SENSOR_FT6) {
                 for (int i = 0; i < 6; i++) {
-                    rs[i] = ws->r[S.coord + i];
-                    rsd[i] = ws->rd[S.coord + i];
+                    rs[i] = cs[S.coord + i].r[0];
+                    rsd[i] = cs[S.coord + i].r[1];
                 }
             } else {
                 rs[0] = rs[1] = rs[2] = 0;
                 rsd[0] = rsd[1] = rsd[2] = 0;
                 for (int i = 0; i < 3; i++) {
-                    rs[3 + i] = ws->r[S.coord] * S.axis[i];
-                    rsd[3 + i] = ws->rd[S.coord] * S.axis[i];
+                    rs[3 + i] = cs[S.coord].r[0] * S.axis[i];
+                    rsd[3 + i] = cs[S.coord].r[1] * S.axis[i];
                 }
             }
         } else if (mode == CD_MODE_BASELINE) {
@@ -477,7 +635,7 @@ void cd::observer_rebase(const cd_model &m, cd_ws &ws, int node, const Inertia &
     const bool joints_only = ws.mode != CD_MODE_EXTENDED;
     const int nc = joints_only ? m.n : m.nbar;
     // p̄ of the last step's state on the old and on the new inertia.
-    double p_old[CD_MAX_COORDS];
+    double *p_old = ws.tmp[0], *n_old = ws.tmp[1];
     const Inertia now = ws.inertia[node];
     ws.inertia[node] = old;
     kinematics(m, ws, ws.q_prev, ws.qd_prev);
@@ -486,16 +644,15 @@ void cd::observer_rebase(const cd_model &m, cd_ws &ws, int node, const Inertia &
         p_old[i] = ws.pbar[i];
     // Momentum re-based; the last step's load (n_prev) kept, B recomputed
     // (see the top).
-    double n_old[CD_MAX_COORDS];
     for (int i = 0; i < nc; i++)
         n_old[i] = ws.nbar[i];   // the old inertia's, from the pass above
     ws.inertia[node] = now;
     momentum_pass(m, ws, joints_only);
     for (int i = 0; i < nc; i++) {
-        ws.p_prev[i] += ws.pbar[i] - p_old[i];
+        ws.c[i].p_prev += ws.pbar[i] - p_old[i];
         if (!ws.pc_active)
-            ws.pc_in[i] = ws.pc_h1[i] = ws.pc_h2[i] = ws.pc_s1[i] = ws.pc_s2[i] = ws.pc_prev[i] = 0;
-        ws.pc_in[i] += ws.nbar[i] - n_old[i];
+            ws.pc[i] = PayloadChange();
+        ws.pc[i].in += ws.nbar[i] - n_old[i];
     }
     ws.pc_active = true;
     ws.b_age = -1;

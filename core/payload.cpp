@@ -264,9 +264,8 @@ int cd_payload_identify(const cd_model *m, cd_ws *ws, int link, const cd_payload
     Vec3 f[kmax], mu[kmax], g[kmax], gl[kmax];
     Mat3 R[kmax];
     Vec3 pl[kmax];
-    double zero[CD_MAX_JOINTS] = {};
     for (int i = 0; i < n; i++) {
-        kinematics(*m, *ws, poses[i].q, zero);
+        kinematics(*m, *ws, poses[i].q, ws->zero_n);
         momentum_pass(*m, *ws, false);
         const Pose &X0s = ws->ns[S.node].X0;
         const Pose X0l = ws->ns[L.node].X0 * L.in_node;

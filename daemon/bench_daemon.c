@@ -302,9 +302,10 @@ int main(int argc, char **argv)
 	 * the same run, so the tick's cost beyond its own step is measured, not
 	 * inferred from bench_core's step on other inputs. */
 	cd_ws *twin = cd_ws_new(model);
-	static cd_output twin_out;
-	if (!twin)
+	cd_io *twin_io = cd_io_new(model);
+	if (!twin || !twin_io)
 		return 1;
+	cd_output twin_out = twin_io->out;
 	cdd_hist tick, tstep, tover, tnc, tc;
 	cdd_hist_reset(&tick);
 	cdd_hist_reset(&tstep);
@@ -339,6 +340,7 @@ int main(int argc, char **argv)
 		}
 		drop_records(&O);
 	}
+	cd_io_free(twin_io);
 	cd_ws_free(twin);
 	double period_us = 1e6 / rate;
 	double p50 = cdd_hist_quantile(&tick, 0.5) / 1e3, p99 = cdd_hist_quantile(&tick, 0.99) / 1e3;

@@ -23,6 +23,7 @@
 #include <stddef.h>
 #include <stdint.h>
 #include "core/contactd_core.h"
+#include "drivers/devices.h"
 
 typedef enum {
 	CDD_STATE_INIT = 0,      /* values equal status_t.STATE_* */

@@ -166,6 +166,11 @@ int cdd_loop_init(cdd_loop *L, const cdd_config *cfg, const cd_model *model, boo
 	for (int g = 0; g < cd_model_segment_count(model) && g < CD_MAX_SEGMENTS; g++)
 		cd_ws_contact_thresholds(L->ws, g, L->thresholds[g]);
 	L->prev_state = CDD_STATE_INIT;
+	L->in.q = L->in_q;
+	L->in.qd = L->in_qd;
+	L->in.tau = L->in_tau;
+	L->out_scratch.r_joint = L->scratch_rj;
+	L->out_scratch.r_joint_detect = L->scratch_rjd;
 	L->out = &L->out_scratch;
 	/* The workspace starts with payloads.active (cd_ws_new). */
 	L->payload_source = cd_model_payload_startup(model) >= 0 ? CDD_PAYLOAD_PRESET : CDD_PAYLOAD_NONE;
@@ -801,6 +806,10 @@ void cdd_loop_tick(cdd_loop *L, int64_t t_ns, int64_t age_ns)
 		rec = &scratch;      /* still run the tick; the record is dropped below */
 	/* The step's output goes straight into the record (4 KB not copied). */
 	cd_output *out = rec == &scratch ? &L->out_scratch : &rec->out;
+	if (out == &rec->out) {
+		out->r_joint = rec->r_joint;
+		out->r_joint_detect = rec->r_joint_detect;
+	}
 	L->out = out;
 	L->t_out = t_ns;
 	latch_flush(L);
@@ -970,7 +979,11 @@ void cdd_loop_tick(cdd_loop *L, int64_t t_ns, int64_t age_ns)
 	cd_devset_stats_get(L->ds, &dst);
 	rec->unknown_frames = dst.unknown_id;
 	memcpy(rec->thresholds, L->thresholds, sizeof rec->thresholds);
-	rec->in = L->in;
+	memcpy(rec->in.q, L->in.q, (size_t)L->njoints * sizeof(double));
+	memcpy(rec->in.qd, L->in.qd, (size_t)L->njoints * sizeof(double));
+	memcpy(rec->in.tau, L->in.tau, (size_t)L->njoints * sizeof(double));
+	memcpy(rec->in.wrench, L->in.wrench, sizeof rec->in.wrench);
+	rec->in.dt = L->in.dt;
 	rec->wake_ns = L->last_wake_ns;
 	rec->compute_ns = L->last_compute_ns;
 	rec->overruns = L->overruns;

@@ -45,6 +45,14 @@ typedef struct {
 	int8_t state;           /* cd_bus_state, or -1 offline */
 } cdd_bus_counters;
 
+/* What the observer was given (wrench: device frame, bias removed), as plain
+ * data: a copy of the loop's cd_input with its joint arrays. */
+typedef struct {
+	double q[CD_MAX_JOINTS], qd[CD_MAX_JOINTS], tau[CD_MAX_JOINTS];
+	double wrench[CD_MAX_SENSORS][6];
+	double dt;
+} cdd_input;
+
 /* One tick's result, handed to the LCM thread. Fixed size, plain data. */
 typedef struct {
 	int64_t tick;
@@ -75,7 +83,7 @@ typedef struct {
 	int8_t payload_source;    /* cdd_payload_source */
 	uint64_t payload_changes;
 	int64_t payload_tick;     /* tick of the latest change (-1: none) */
-	cd_input in;            /* what the observer was given (wrench: device frame, bias removed) */
+	cdd_input in;           /* what the observer was given (wrench: device frame, bias removed) */
 	int64_t wake_ns;        /* live: wake-up latency of this tick */
 	int64_t compute_ns;     /* live: work time of the previous tick */
 	uint64_t overruns;
@@ -83,6 +91,9 @@ typedef struct {
 	uint64_t step_errors;
 	uint64_t unmapped_frames; /* offline: log frames on interfaces not configured */
 	cdd_bus_counters bus[CDD_MAX_BUSES];
+	/* The step's joint residuals: out.r_joint and out.r_joint_detect point
+	 * here (set by the tick before it steps). */
+	double r_joint[CD_MAX_JOINTS], r_joint_detect[CD_MAX_JOINTS];
 	/* Last, so that the rest can be copied without it (the publisher keeps
 	 * the newest record's health for its status, cdd_pub.last). The step
 	 * writes it in place. */
@@ -212,10 +223,12 @@ typedef struct cdd_loop {
 
 	/* State. */
 	cdd_health health;
-	cd_input in;
+	cd_input in;                       /* its joint arrays: in_q, in_qd, in_tau */
+	double in_q[CD_MAX_JOINTS], in_qd[CD_MAX_JOINTS], in_tau[CD_MAX_JOINTS];
 	const cd_output *out;              /* the output of the tick last run (in its record, or
 	                                      out_scratch): valid until the next tick */
 	cd_output out_scratch;             /* the output when the record ring is full */
+	double scratch_rj[CD_MAX_JOINTS], scratch_rjd[CD_MAX_JOINTS]; /* out_scratch's joint arrays */
 	int64_t tick;
 	int64_t t_out;                     /* output-clock time of the tick in progress */
 	int64_t last_step_mono;

@@ -850,7 +850,7 @@ static int expected_reading(cdd_pub *P, int s, const double *q, double w[6])
 			k = i;
 	if (k < 0)
 		return -ENOENT;
-	double nbar[CD_MAX_COORDS], qd[CD_MAX_JOINTS] = { 0 };
+	double nbar[CD_MAX_JOINTS + 6 * CD_MAX_SENSORS], qd[CD_MAX_JOINTS] = { 0 };
 	if (cd_nbar(P->model, P->aux_ws, q, qd, nbar) != 0)
 		return -EINVAL;
 	int c0 = cd_model_sensor_coord(P->model, s);
@@ -877,8 +877,10 @@ static void handle_identification(cdd_pub *P, const cdd_tare_result *t)
 	int64_t tn = P->have_last ? P->last.t_ns : 0;
 	if (!t->add || P->id_nposes >= CDD_ID_POSES)
 		P->id_nposes = 0;
+	double *q = P->id_q[P->id_nposes];
 	cd_payload_pose *pose = &P->id_poses[P->id_nposes++];
-	memcpy(pose->q, t->mean_q, sizeof pose->q);
+	memcpy(q, t->mean_q, sizeof P->id_q[0]);
+	pose->q = q;
 	memcpy(pose->wrench, t->mean_w, sizeof pose->wrench);
 	cd_payload p;
 	cd_payload_fit fit;

@@ -95,6 +95,7 @@ typedef struct {
 	char log_note[512];         /* last non-RT warning (auto bias, tare), for stderr */
 	bool verbose;
 	cd_payload_pose id_poses[CDD_ID_POSES];
+	double id_q[CDD_ID_POSES][CD_MAX_JOINTS];   /* id_poses[i].q */
 	int id_nposes;
 } cdd_pub;
 

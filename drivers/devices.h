@@ -48,7 +48,10 @@
 extern "C" {
 #endif
 
-#define CD_MAX_JOINTS   16
+/* Joints a device set carries, and with it the daemon's fixed-size records
+ * (the core has no joint bound: cd_model_load takes any number). A G1
+ * humanoid has 29, a dual-arm cell 14; 64 leaves room for hands. */
+#define CD_MAX_JOINTS   64
 #define CD_MAX_FT       8
 #define CD_MAX_TORQUE   8
 #define CD_FT_MAX_PARTS 6   /* messages one F/T sensor's gauges may span */

@@ -13,6 +13,7 @@
 #include <vector>
 
 #include "core/dynamics.hpp"
+#include "core/step_io.hpp"
 
 namespace {
 
@@ -59,9 +60,8 @@ int main(int argc, char **argv)
     }
     cd_ws *ws = cd_ws_new(m);
     const int n = cd_model_joint_count(m);
-    cd_input in;
-    cd_output out;
-    memset(&in, 0, sizeof in);
+    cd::StepInput in(m);
+    cd::StepOutput out(m);
     in.dt = 1.0 / 8000;
     const double q0[7] = {0.1, -0.4, 0.2, -2.0, 0.3, 1.7, 0.5};
     for (int j = 0; j < n; j++) {
@@ -108,12 +108,13 @@ int main(int argc, char **argv)
 
     // Dense route, same inputs.
     {
-        double C[CD_MAX_JOINTS * CD_MAX_JOINTS], g[CD_MAX_JOINTS], p[CD_MAX_JOINTS], nn[CD_MAX_JOINTS];
+        std::vector<double> Cv((size_t)n * n), g(n), p(n), nn(n);
+        double *C = Cv.data();
         auto dense = [&]() {
             cd::kinematics(*m, *ws, in.q, in.qd);
             cd::crba(*m, *ws);
             cd::coriolis_matrix(*m, *ws, C);
-            cd::gravity_torque(*m, *ws, g);   // reuses the poses (zeroes the twists)
+            cd::gravity_torque(*m, *ws, g.data());   // reuses the poses (zeroes the twists)
             for (int i = 0; i < n; i++) {
                 double pi = 0, ct = 0;
                 for (int j = 0; j < n; j++) {

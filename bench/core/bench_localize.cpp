@@ -13,6 +13,7 @@
 //
 //   bench_localize OUTDIR    prints the figures, writes OUTDIR/bench_localize.json
 #include <algorithm>
+#include "core/step_io.hpp"
 #include <array>
 #include <cstdio>
 #include <cstring>
@@ -197,14 +198,14 @@ int main(int argc, char **argv)
     }
 
     // ---- per tick: three contacts --------------------------------------------
-    double res[CD_MAX_SENSORS][6] = {}, tau[CD_MAX_JOINTS] = {};
+    double res[CD_MAX_SENSORS][6] = {}, tau[kMaxJoints] = {};
     for (C &c : cs) {
         double w[6];
         point_wrench(c.p, c.f, w);
         for (int s = c.seg; s >= 0; s = cd_model_sensor_parent(r.m, s))
             for (int i = 0; i < 6; i++)
                 res[s][i] += w[i];
-        double tj[CD_MAX_JOINTS];
+        double tj[kMaxJoints];
         cd::loc::joint_torques(r.lm, r.nodes(), r.link_index(c.link), w, tj);
         for (int j = 0; j < cd_model_joint_count(r.m); j++)
             tau[j] += tj[j];
@@ -236,7 +237,7 @@ int main(int argc, char **argv)
     // the contact wrenches and the step localizes all three every tick.
     {
         const cd_model &M = *r.m;
-        double qd0[CD_MAX_JOINTS] = {}, nbar[CD_MAX_COORDS];
+        double qd0[kMaxJoints] = {}, nbar[kMaxCoords];
         cd_nbar(r.m, r.ws, kQ[0], qd0, nbar);
         r.pose(kQ[0]);
         double ext[CD_MAX_SENSORS][6] = {};
@@ -247,7 +248,7 @@ int main(int argc, char **argv)
                 for (int i = 0; i < 6; i++)
                     ext[s][i] += w[i];
         }
-        cd_input with, without;
+        cd::StepInput with(7), without(7);
         memset(&with, 0, sizeof with);
         for (int j = 0; j < cd_model_joint_count(r.m); j++) {
             with.q[j] = kQ[0][j];
@@ -276,7 +277,7 @@ int main(int argc, char **argv)
         for (int e = 0; e < 2; e++) {
             const cd_input &in = e ? without : with;
             cd_observer_reset(r.ws);
-            cd_output out;
+            cd::StepOutput out(7);
             for (int t = 0; t < 4800; t++)
                 cd_step(r.m, r.ws, &in, &out);
             if (e == 0 && out.contacts.nactive != 3) {

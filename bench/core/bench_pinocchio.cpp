@@ -21,6 +21,7 @@
 #include <vector>
 
 #include "core/dynamics.hpp"
+#include "core/step_io.hpp"
 
 namespace {
 
@@ -113,9 +114,8 @@ int main(int argc, char **argv)
         return 1;
     }
 
-    cd_input in;
-    cd_output out;
-    memset(&in, 0, sizeof in);
+    cd::StepInput in(m);
+    cd::StepOutput out(m);
     in.dt = 1.0 / 8000;
     const double q0[7] = {0.1, -0.4, 0.2, -2.0, 0.3, 1.7, 0.5};
     for (int j = 0; j < n; j++) {

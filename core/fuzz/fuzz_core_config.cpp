@@ -7,6 +7,7 @@
 // few steps of every observer mode.
 // (The file named may be the YAML or the URDF it points to.)
 #include <cstdio>
+#include "core/step_io.hpp"
 #include <cstdlib>
 #include <cstring>
 #include <string>
@@ -63,9 +64,8 @@ extern "C" int LLVMFuzzerTestOneInput(const unsigned char *data, size_t size)
     if (!m || cd_model_joint_count(m) < 1)
         abort();
     cd_ws *ws = cd_ws_new(m);
-    cd_input in;
-    cd_output out;
-    memset(&in, 0, sizeof in);
+    cd::StepInput in(m);
+    cd::StepOutput out(m);
     in.dt = 1.0 / cd_model_rate_hz(m);
     for (int mode = CD_MODE_EXTENDED; mode <= CD_MODE_BASELINE; mode++) {
         cd_ws_set_mode(ws, mode);

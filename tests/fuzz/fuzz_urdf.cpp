@@ -4,6 +4,7 @@
 // CD_E* code with a "FILE:LINE: " message; a model it accepts has finite,
 // positive masses and survives a step of the observer at rest.
 #include <cmath>
+#include "core/step_io.hpp"
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
@@ -60,10 +61,9 @@ extern "C" int LLVMFuzzerTestOneInput(const unsigned char *data, size_t size)
     cd_ws *ws = cd_ws_new(m);
     if (!ws)
         abort();
-    cd_input in;
-    memset(&in, 0, sizeof in);
+    cd::StepInput in(m);
     in.dt = 1.0 / 8000;
-    cd_output out;
+    cd::StepOutput out(m);
     for (int k = 0; k < 3; k++)
         if (cd_step(m, ws, &in, &out) != 0 && cd_step(m, ws, &in, &out) != CD_ENUM)
             abort();

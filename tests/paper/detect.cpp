@@ -19,6 +19,7 @@
 //
 // Both print a table and write OUT.json.
 #include <algorithm>
+#include "core/step_io.hpp"
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
@@ -42,7 +43,7 @@ cd_model* load_model(const std::string& rig) {
 }
 
 void to_input(const Tick& t, int n, int ns, double rate, cd_input& in) {
-  in = cd_input{};
+  memset(in.wrench, 0, sizeof in.wrench);
   for (int j = 0; j < n; j++) {
     in.q[j] = t.q_meas[j];
     in.qd[j] = t.qd_meas[j];
@@ -154,8 +155,8 @@ int steps(const std::string& rig, const std::string& sites_file, const std::stri
   for (size_t i = 0; i < nf; i++) k0[i] = (long)std::ceil(sc.forces[i].profile.t0 * rate - 1e-9);
   JointDetector jd(m);
   Tick tk;
-  cd_output o;
-  cd_input in;
+  cd::StepOutput o(n);
+  cd::StepInput in(n);
   long N = s.ticks(), false_other = 0;
   for (long k = 0; k < N; k++) {
     s.step(tk);
@@ -268,8 +269,8 @@ int free_motion(const std::string& rig, const std::string& scen, const std::stri
   std::vector<double> jmax(n, 0);
   double jx = 0;
   Tick t;
-  cd_output o;
-  cd_input in;
+  cd::StepOutput o(n);
+  cd::StepInput in(n);
   long N = s.ticks();
   const long settle = (long)(0.5 * sc.rate_hz);  // the observer's start (p̄(0) is the first sample)
   for (long k = 0; k < N; k++) {

@@ -9,6 +9,7 @@
 // writes OUTDIR/fig4.json (the summary), OUTDIR/fig4_detail.json and
 // OUTDIR/fig4_series.csv (for the plots), prints the table.
 #include <cmath>
+#include "core/step_io.hpp"
 #include <cstdio>
 #include <cstdlib>
 #include <string>
@@ -121,12 +122,12 @@ int main(int argc, char** argv) {
     fprintf(csv, "\n");
 
     Tick t;
-    cd_output out[2];
+    cd::StepOutput out[2] = {cd::StepOutput(n), cd::StepOutput(n)};
     long N = sim.ticks();
     int j5 = nom.dof_index("panda_joint5");
     for (long k = 0; k < N; k++) {
       sim.step(t);
-      cd_input in{};
+      cd::StepInput in(n);
       for (int j = 0; j < n; j++) {
         in.q[j] = t.q_meas[j];
         in.qd[j] = t.qd_meas[j];

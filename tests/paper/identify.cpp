@@ -24,6 +24,9 @@
 #include "core/contactd_core.h"
 #include "tests/sim/sim.hpp"
 
+// Stack arrays of the tests (their rigs have fewer joints; the core has no bound).
+static constexpr int kMaxJoints = 64, kMaxCoords = kMaxJoints + 6 * CD_MAX_SENSORS;
+
 using namespace sim;
 
 namespace {
@@ -105,7 +108,7 @@ Result run(const Scenario& base, const cd_model* m, const Part& part, uint64_t s
   // The tare's bias: the mean reading minus what the model (no payload)
   // expects there, in the device frame (daemon/publish.c).
   cd_ws* ws = cd_ws_new(m);
-  double qa[CD_MAX_JOINTS] = {}, zero[CD_MAX_JOINTS] = {}, nb[CD_MAX_COORDS];
+  double qa[kMaxJoints] = {}, zero[kMaxJoints] = {}, nb[kMaxCoords];
   for (int j = 0; j < 7; j++) qa[j] = win[0].q[j];
   cd_nbar(m, ws, qa, zero, nb);
   const RigSensor& RS = base.rig.sensors[ee];
@@ -116,8 +119,10 @@ Result run(const Scenario& base, const cd_model* m, const Part& part, uint64_t s
   expect << sg * (RS.R_dev.transpose() * ef), sg * (RS.R_dev.transpose() * em);
   Vec6 bias = win[0].w - expect;
   cd_payload_pose poses[3];
+  double pose_q[3][7];
   for (int i = 0; i < 3; i++) {
-    for (int j = 0; j < 7; j++) poses[i].q[j] = win[1 + i].q[j];
+    for (int j = 0; j < 7; j++) pose_q[i][j] = win[1 + i].q[j];
+    poses[i].q = pose_q[i];
     for (int k = 0; k < 6; k++) poses[i].wrench[k] = win[1 + i].w[k] - bias[k];
   }
   int link = cd_model_link_index(m, "panda_hand_tcp");

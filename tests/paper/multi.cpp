@@ -24,6 +24,7 @@
 // joints as the true one cannot be told apart by joint torques and are
 // counted apart).
 #include <cmath>
+#include "core/step_io.hpp"
 #include <cstdio>
 #include <map>
 #include <string>
@@ -100,7 +101,7 @@ int main(int argc, char** argv) {
     }
     fprintf(f, "\n");
     Tick t;
-    cd_output o;
+    cd::StepOutput o(n);
     std::vector<bool> held(sc.grasps.size(), false);
     for (long k = 0; k < s.ticks(); k++) {
       s.step(t);
@@ -122,7 +123,7 @@ int main(int argc, char** argv) {
           return 1;
         }
       }
-      cd_input in{};
+      cd::StepInput in(n);
       for (int j = 0; j < n; j++) {
         in.q[j] = t.q_meas[j];
         in.qd[j] = t.qd_meas[j];
@@ -192,7 +193,8 @@ int main(int argc, char** argv) {
               same &= lm.joint_moves[(size_t)j * lm.nlinks + l] == lm.joint_moves[(size_t)j * lm.nlinks + c.link];
             cd_contacts h = o.contacts;
             h.contact[g].link = l;
-            cd::loc::joint_check(lm, nodes, o.r_joint, &h);
+            std::vector<double> scratch((size_t)(lm.nsegments + 1) * lm.njoints);
+            cd::loc::joint_check(lm, nodes, o.r_joint, scratch.data(), &h);
             auto& w = wrong[{c.link, same ? -1 - l : l}];
             w.first++;
             if (h.contact[g].flags & CD_CONTACT_JOINT_MISMATCH) w.second++;

@@ -3,14 +3,15 @@
 with contactd-model, and says for each whether it loads and why not.
 
 The configuration written for each is the plainest one: every movable joint
-actuated, in URDF order, no sensor. Where a description has more movable
-joints than contactd's limit (CD_MAX_JOINTS, 16), it is tried again with the
-first 16 actuated and the rest locked at 0, and reported as such.
+actuated, in URDF order, no sensor (contactd has no joint limit). Refusals
+are counted by reason: the message's kind, with the names and numbers of
+the one description taken out.
 
 usage: load_all.py CONTACTD_MODEL [--json OUT]    (prints a table; exit 0)
 """
 import argparse
 import collections
+import re
 import json
 import os
 import subprocess
@@ -19,7 +20,16 @@ import sysconfig
 import tempfile
 import xml.etree.ElementTree as ET
 
-MAX_JOINTS = 16
+
+
+def reason(msg):
+    """The kind of a refusal: the message without its file, line, quoted
+    names and numbers."""
+    m = re.sub(r"^\S+:\d+:\s*", "", msg)
+    m = re.sub(r"'[^']*'", "'…'", m)
+    m = re.sub(r"\"[^\"]*\"", "\"…\"", m)
+    m = re.sub(r"-?\d+(\.\d+)?(e[-+]?\d+)?", "#", m)
+    return m
 
 
 def main():
@@ -34,7 +44,7 @@ def main():
         sys.exit(2)
     env = dict(os.environ, AMENT_PREFIX_PATH=prefix)
     urdfs = sorted(os.path.join(d, f) for d, _, fs in os.walk(root) for f in fs if f.endswith(".urdf"))
-    rows, tally = [], collections.Counter()
+    rows, tally, reasons = [], collections.Counter(), collections.Counter()
     tmp = tempfile.mkdtemp(prefix="cd_load_all.")
     for u in urdfs:
         name = os.path.relpath(u, root)
@@ -44,30 +54,31 @@ def main():
                        if j.get("type") in ("revolute", "continuous", "prismatic")]
         except ET.ParseError as e:
             movable = []
-        actuated, locked = movable[:MAX_JOINTS], movable[MAX_JOINTS:]
+        actuated = movable
         cfg = os.path.join(tmp, "c.yaml")
         with open(cfg, "w") as f:
             f.write("model:\n  urdf: %s\n  joints: %s\n" % (json.dumps(u), json.dumps(actuated)))
-            if locked:
-                f.write("  locked: {%s}\n" % ", ".join("%s: 0" % json.dumps(j) for j in locked))
         p = subprocess.run([a.tool, "info", "--config", cfg], capture_output=True, text=True, env=env)
         if p.returncode == 0:
             d = json.loads(p.stdout)
-            status = "loads" if not locked else "loads, %d joints locked (limit %d)" % (len(locked), MAX_JOINTS)
+            status = "loads"
             why = "%d joints, %d links, %d shapes, %d warnings" % (len(actuated), len(d["links"]),
                                                                    d["collision_shapes"], len(d["warnings"]))
-            tally["loads" if not locked else "loads with joints locked"] += 1
+            tally["loads"] += 1
         else:
             status = "refused"
             why = p.stderr.strip().splitlines()[-1] if p.stderr.strip() else "exit %d" % p.returncode
             why = why.replace(tmp + "/", "").replace(root + "/", "")
             tally["refused"] += 1
+            reasons[reason(why)] += 1
         rows.append({"urdf": name, "status": status, "detail": why})
         print("%-60s %-36s %s" % (name, status, why))
     print("%d descriptions: %s" % (len(urdfs), ", ".join("%s %d" % kv for kv in sorted(tally.items()))))
+    for r, k in reasons.most_common():
+        print("  refused %2d: %s" % (k, r))
     if a.json:
         with open(a.json, "w") as f:
-            json.dump({"total": len(urdfs), "tally": tally, "rows": rows}, f, indent=1)
+            json.dump({"total": len(urdfs), "tally": tally, "refusals": reasons, "rows": rows}, f, indent=1)
 
 
 if __name__ == "__main__":

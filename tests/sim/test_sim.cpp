@@ -3,6 +3,7 @@
 // Newton's law by finite differences of momentum, J^T F by finite-difference
 // Jacobians, determinism from the seed, and configuration errors.
 #include <dirent.h>
+#include "core/step_io.hpp"
 #include <unistd.h>
 #include <urdf_parser/urdf_parser.h>
 
@@ -774,11 +775,11 @@ static double decoupling_ee_error(double rate, int discretization) {
   const int n = cd_model_joint_count(cm), ns = cd_model_sensor_count(cm), ee = 2;
   ck_assert_str_eq(cd_model_sensor_name(cm, ee), "ee_ft");
   Tick t;
-  cd_output o;
+  cd::StepOutput o(n);
   double worst = 0;
   for (long k = 0; k < s.ticks(); k++) {
     s.step(t);
-    cd_input in{};
+    cd::StepInput in(n);
     for (int j = 0; j < n; j++) {
       in.q[j] = t.q_meas[j];
       in.qd[j] = t.qd_meas[j];
@@ -841,11 +842,11 @@ START_TEST(one_axis_tool_push) {
     if (std::string(cd_model_segment_name(cm, g)) == "tool_ts") tool = g;
   ck_assert_int_ge(tool, 0);
   Tick t;
-  cd_output o;
+  cd::StepOutput o(n);
   int detects = 0, elsewhere = 0, on_hand = 0, localized = 0;
   for (long k = 0; k < s.ticks(); k++) {
     s.step(t);
-    cd_input in{};
+    cd::StepInput in(n);
     for (int j = 0; j < n; j++) {
       in.q[j] = t.q_meas[j];
       in.qd[j] = t.qd_meas[j];

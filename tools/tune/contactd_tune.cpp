@@ -47,6 +47,7 @@
 // (predicted latency against step size per segment; predicted false alarms
 // per hour against the force level). Exit status 0, 1 with one line of why.
 #include <lcm/eventlog.h>
+#include "core/step_io.hpp"
 #include <sys/stat.h>
 #include <unistd.h>
 
@@ -129,7 +130,7 @@ std::string to_lcm(const std::string &self, const std::string &config, const std
 
 // One tick of a log: the observer's inputs, whether they were all valid.
 struct Sample {
-    cd_input in;
+    cd::StepInput in;
     bool valid;
     long tick;
 };
@@ -198,7 +199,9 @@ class Reader {
                 map_s_.push_back(k);
             }
         }
-        memset(&s.in, 0, sizeof s.in);
+        if (s.in.joints() != n)
+            s.in = cd::StepInput(n);   // sized once
+        memset(s.in.wrench, 0, sizeof s.in.wrench);
         s.valid = r.state == CONTACTD_STATUS_T_STATE_RUNNING && r.dt > 0;
         s.tick = (long)r.tick;
         for (int j = 0; j < n; j++) {
@@ -414,7 +417,7 @@ Analysis analyse(const cd_model *m, const std::string &lcm, double K, double blo
     const std::vector<int> judge = judged_on(m);
     Reader rd(lcm, m);
     Sample smp;
-    cd_output o;
+    cd::StepOutput o(m);
     long since = 0, inblock = 0;
     auto close_block = [&]() {
         if (inblock == per_block)
@@ -637,7 +640,7 @@ std::vector<Measured> replay_contacts(const cd_model *m, const std::string &lcm,
     }
     Reader rd(lcm, m);
     Sample smp;
-    cd_output o;
+    cd::StepOutput o(m);
     while (rd.next(smp)) {
         if (!smp.valid) {
             cd_observer_reset(ws);

@@ -16,6 +16,9 @@
 #include "core/geometry.hpp"
 #include "core/localize.hpp"
 
+// Stack arrays of the tests (their rigs have fewer joints; the core has no bound).
+static constexpr int kMaxJoints = 64, kMaxCoords = kMaxJoints + 6 * CD_MAX_SENSORS;
+
 namespace loctest {
 
 using cd::Pose;
@@ -103,7 +106,7 @@ struct Rig {
     }
     void pose(const double *q)
     {
-        double qd[CD_MAX_JOINTS] = {};
+        double qd[kMaxJoints] = {};
         cd::kinematics(*m, *ws, q, qd);
     }
     cd::loc::PoseSource nodes() const

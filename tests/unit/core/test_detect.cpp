@@ -187,7 +187,7 @@ START_TEST(test_step_on_rig)
     const cd_segment_contact_cfg &ce = r.lm.cfg.seg[ee];
     Pose hand = r.link_pose(r.link_index("panda_hand"));
     Vec3 sensor = r.nodes()[r.lm.seg_node[ee]].p;
-    double res[CD_MAX_SENSORS][6] = {}, tau[CD_MAX_JOINTS] = {};
+    double res[CD_MAX_SENSORS][6] = {}, tau[kMaxJoints] = {};
     cd::loc::State st;
     cd::loc::init(&st, r.lm);
     cd_contacts out;
@@ -277,7 +277,7 @@ START_TEST(test_runtime_thresholds)
     ck_assert(t[0] == 0.5 * c0.force_on && t[1] == 0.3 * c0.force_on && t[2] == 50 && t[3] == 40);
     r.pose(kQ[0]);
     Vec3 sensor = r.nodes()[r.lm.seg_node[ee]].p;
-    double w[6], res[CD_MAX_SENSORS][6] = {}, tau[CD_MAX_JOINTS] = {};
+    double w[6], res[CD_MAX_SENSORS][6] = {}, tau[kMaxJoints] = {};
     point_wrench(sensor, Vec3(0, 0, -f), w);
     int base = r.segment_index("base_ft");
     for (int i = 0; i < 6; i++)

@@ -165,7 +165,12 @@ START_TEST(test_absent_section_defaults)
     ck_assert(cd::loc::build_from_model(*L.m, &lm, err, sizeof err) == 0);
     cd_contact_config d;
     cd_contact_config_defaults(&d, cd_model_segment_count(L.m), cd_model_joint_count(L.m));
-    ck_assert(memcmp(&d, &lm.cfg, sizeof d) == 0);
+    ck_assert(memcmp(d.seg, lm.cfg.seg, sizeof d.seg) == 0);
+    ck_assert(d.nsegments == lm.cfg.nsegments && d.njoints == lm.cfg.njoints);
+    ck_assert(d.joint_threshold == lm.cfg.joint_threshold && (int)d.joint_threshold.size() == d.njoints);
+    ck_assert(d.graze_chord == lm.cfg.graze_chord && d.probe_offset == lm.cfg.probe_offset &&
+              d.probe_spread == lm.cfg.probe_spread && d.ccd_tolerance == lm.cfg.ccd_tolerance &&
+              d.engine == lm.cfg.engine);
     ck_assert(lm.cfg.seg[0].force_off <= lm.cfg.seg[0].force_on);
 }
 END_TEST

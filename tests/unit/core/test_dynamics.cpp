@@ -16,6 +16,9 @@
 
 #include "core/contactd_core.h"
 #include "core/dynamics.hpp"
+#include "core/step_io.hpp"
+#include "tests/common/synth_robot.hpp"
+#include "tests/unit/core/alloc_count.h"
 #include "tests/unit/core/naive_model.hpp"
 
 #include <check.h>
@@ -246,7 +249,7 @@ START_TEST(t_sensor_jump_matrix_vs_augmented_model)
         cd::sensor_jump_matrix(*f.m, *f.ws);
         for (int r = 0; r < f.nbar - f.n; r++)
             for (int j = 0; j < f.n; j++) {
-                worst = std::max(worst, std::fabs(f.ws->B[r][j] - Bref(r, j)));
+                worst = std::max(worst, std::fabs(f.ws->B[(size_t)r * f.n + j] - Bref(r, j)));
                 mag = std::max(mag, std::fabs(Bref(r, j)));
             }
     }
@@ -395,6 +398,100 @@ START_TEST(t_variant_joint_kinds)
 }
 END_TEST
 
+/* Models of any size: no joint bound. A 29-joint humanoid-shaped tree (legs,
+ * waist, arms) and 60 joints on four arms (tests/common/synth_robot.hpp),
+ * each with an F/T sensor under the base and one at every arm's end: M, p̄
+ * and n̄ of every coordinate, and B = M̄_sq M⁻¹, against the literal
+ * augmented model; then 300 steps of the whole cd_step (B refreshed on the
+ * way) allocate nothing. */
+START_TEST(t_large_models_vs_augmented_model)
+{
+    char tmpl[] = "/tmp/cd_test_large.XXXXXX";
+    ck_assert_ptr_nonnull(mkdtemp(tmpl));
+    const std::string dir = tmpl;
+    std::mt19937 rng(29);
+    for (int N : {29, 60}) {
+        const std::string name = "synth" + std::to_string(N);
+        const std::string yaml = synth::write(dir, name, synth::chains_for(N));
+        ck_assert(!yaml.empty());
+        cd_model *m;
+        char err[1024];
+        ck_assert_msg(cd_model_load(yaml.c_str(), &m, err, sizeof err) == 0, "%s", err);
+        const int n = cd_model_joint_count(m), nbar = cd_model_coord_count(m);
+        ck_assert_int_eq(n, N);
+        cd_ws *ws = cd_ws_new(m);
+        std::vector<std::string> joints, sensors;
+        for (int j = 0; j < n; j++)
+            joints.push_back(cd_model_joint_name(m, j));
+        for (int s = 0; s < cd_model_sensor_count(m); s++)
+            sensors.push_back(cd_model_sensor_joint(m, s));
+        naive::Model ref;
+        std::string why;
+        ck_assert_msg(naive::build(dir + "/" + name + ".urdf", joints, {}, sensors, ref, why), "%s", why.c_str());
+        ck_assert_int_eq(ref.nq, nbar);
+        std::vector<double> q, qd;
+        random_state(rng, n, q, qd);
+        naive::VecX qb = naive::VecX::Zero(nbar), qdb = naive::VecX::Zero(nbar);
+        for (int j = 0; j < n; j++) {
+            qb[j] = q[j];
+            qdb[j] = qd[j];
+        }
+        naive::MatX Ma = ref.mass_matrix(qb);
+        naive::VecX pr = Ma * qdb;
+        naive::VecX nr = ref.gravity_fd(qb) - ref.coriolis(qb, qdb).transpose() * qdb;
+        std::vector<double> M((size_t)n * n), pbar(nbar), nbarv(nbar);
+        cd_mass_matrix(m, ws, q.data(), M.data());
+        cd_momentum(m, ws, q.data(), qd.data(), pbar.data());
+        cd_nbar(m, ws, q.data(), qd.data(), nbarv.data());
+        double dM = 0, dp = 0, dn = 0, dB = 0, magB = 0;
+        for (int i = 0; i < n; i++)
+            for (int j = 0; j < n; j++)
+                dM = std::max(dM, std::fabs(M[(size_t)i * n + j] - Ma(i, j)));
+        for (int i = 0; i < nbar; i++) {
+            dp = std::max(dp, std::fabs(pbar[i] - pr[i]));
+            dn = std::max(dn, std::fabs(nbarv[i] - nr[i]));
+        }
+        naive::MatX Bref = Ma.bottomLeftCorner(nbar - n, n) * Ma.topLeftCorner(n, n).inverse();
+        cd::kinematics(*m, *ws, q.data(), qd.data());
+        cd::sensor_jump_matrix(*m, *ws);
+        for (int r = 0; r < nbar - n; r++)
+            for (int j = 0; j < n; j++) {
+                dB = std::max(dB, std::fabs(ws->B[(size_t)r * n + j] - Bref(r, j)));
+                magB = std::max(magB, std::fabs(Bref(r, j)));
+            }
+        printf("%d joints, %d coordinates: max |dM| %.2e, |dp| %.2e, |dn| %.2e, |dB| %.2e (max |B| %.2f)\n", n,
+               nbar, dM, dp, dn, dB, magB);
+        ck_assert_msg(dM < 1e-12 && dp < 1e-12, "M or p differ: %g, %g", dM, dp);
+        ck_assert_msg(dn < 1e-6, "n differs by %g", dn);
+        ck_assert_msg(magB > 0.1 && dB < 1e-9 * magB, "B differs by %g", dB);
+        cd::StepInput in(m);
+        cd::StepOutput out(m);
+        for (int j = 0; j < n; j++) {
+            in.q[j] = q[j];
+            in.qd[j] = qd[j];
+            in.tau[j] = 1.0;
+        }
+        ck_assert_int_eq(cd_step(m, ws, &in, &out), 0);
+        long before = cd_test_alloc_count();
+        Eigen::internal::set_is_malloc_allowed(false);
+        int rc = 0;
+        for (int k = 0; k < 300 && rc == 0; k++) {
+            in.q[k % n] += 1e-4;
+            rc = cd_step(m, ws, &in, &out);
+        }
+        Eigen::internal::set_is_malloc_allowed(true);
+        const long allocs = cd_test_alloc_count() - before;   // before Check's own assertions allocate
+        ck_assert_int_eq(rc, 0);
+        ck_assert_msg(allocs == 0, "%d joints: %ld allocations in cd_step", n, allocs);
+        cd_ws_free(ws);
+        cd_model_free(m);
+        unlink((dir + "/" + name + ".urdf").c_str());
+        unlink(yaml.c_str());
+    }
+    rmdir(dir.c_str());
+}
+END_TEST
+
 extern "C" Suite *suite_dynamics(void)
 {
     Suite *s = suite_create("dynamics");
@@ -407,6 +504,7 @@ extern "C" Suite *suite_dynamics(void)
     tcase_add_test(tc, t_sensor_jump_matrix_vs_augmented_model);
     tcase_add_test(tc, t_base_sensor_weight_at_rest);
     tcase_add_test(tc, t_variant_joint_kinds);
+    tcase_add_test(tc, t_large_models_vs_augmented_model);
     suite_add_tcase(s, tc);
     return s;
 }

@@ -9,6 +9,7 @@
  * the axis formula the joint check uses.
  */
 #include <cmath>
+#include "core/step_io.hpp"
 #include <cstdio>
 #include <cstring>
 #include <random>
@@ -136,7 +137,7 @@ static void sensor_residuals(const Rig &r, const std::vector<Contact> &cs, doubl
 static void joint_residuals(Rig &r, const double *q0, const std::vector<Contact> &cs, double *tau)
 {
     int n = cd_model_joint_count(r.m);
-    double q[CD_MAX_JOINTS];
+    double q[kMaxJoints];
     for (int j = 0; j < n; j++) {
         tau[j] = 0;
         for (int k = 0; k < n; k++)
@@ -195,7 +196,7 @@ START_TEST(test_three_contacts)
     std::mt19937 g(21 + _i);
     std::vector<Contact> cs = {sample_contact(r, "panda_link3", 30, g), sample_contact(r, "ui_handle", 15, g),
                                sample_contact(r, "panda_hand", 20, g)};
-    double res[CD_MAX_SENSORS][6], tau[CD_MAX_JOINTS];
+    double res[CD_MAX_SENSORS][6], tau[kMaxJoints];
     sensor_residuals(r, cs, res);
     joint_residuals(r, q, cs, &tau[0]);
     cd::loc::State st;
@@ -235,7 +236,7 @@ START_TEST(test_three_contacts)
     /* Independent check of the check's own torque model: the predicted
      * torques of each located contact match the finite-difference ones. */
     for (const Contact &c : cs) {
-        double w[6], pred[CD_MAX_JOINTS], fd[CD_MAX_JOINTS];
+        double w[6], pred[kMaxJoints], fd[kMaxJoints];
         point_wrench(contact_point(r, c), c.f, w);
         cd::loc::joint_torques(r.lm, r.nodes(), c.link, w, pred);
         joint_residuals(r, q, {c}, fd);
@@ -249,7 +250,7 @@ START_TEST(test_three_contacts)
     ck_assert(out.contact[cs[0].seg].flags & CD_CONTACT_JOINT_MISMATCH);
     ck_assert(out.contact[cs[1].seg].flags & CD_CONTACT_JOINT_MISMATCH);
     ck_assert_int_eq(out.contact[cs[0].seg].last_joint, 6);
-    ck_assert(out.joint_significant & (1u << 6));
+    ck_assert(out.joint_significant & ((uint64_t)1 << 6));
 }
 END_TEST
 
@@ -274,12 +275,12 @@ START_TEST(test_joint_check_subthreshold_tool)
     Contact st_c = sample_contact(r, "panda_link2", 40, g);
     Contact tool = sample_contact(r, "panda_hand", 0.9 * r.lm.cfg.seg[ee].force_off, g);
     std::vector<Contact> cs = {st_c, tool};
-    double res[CD_MAX_SENSORS][6], tau[CD_MAX_JOINTS];
+    double res[CD_MAX_SENSORS][6], tau[kMaxJoints];
     sensor_residuals(r, cs, res);
     joint_residuals(r, q, cs, tau);
     /* Precondition: the tool wrench is significant at a joint distal to
      * everything the structure contact loads. */
-    double wt[6], pt[CD_MAX_JOINTS], ps[CD_MAX_JOINTS], ws[6];
+    double wt[6], pt[kMaxJoints], ps[kMaxJoints], ws[6];
     point_wrench(contact_point(r, tool), tool.f, wt);
     point_wrench(contact_point(r, st_c), st_c.f, ws);
     cd::loc::joint_torques(r.lm, r.nodes(), tool.link, wt, pt);
@@ -316,7 +317,7 @@ START_TEST(test_step_no_alloc)
     std::mt19937 g(5);
     std::vector<Contact> cs = {sample_contact(r, "panda_link1", 30, g), sample_contact(r, "ui_handle", 15, g),
                                sample_contact(r, "panda_leftfinger", 20, g)};
-    double res[CD_MAX_SENSORS][6], tau[CD_MAX_JOINTS];
+    double res[CD_MAX_SENSORS][6], tau[kMaxJoints];
     sensor_residuals(r, cs, res);
     joint_residuals(r, kQ[0], cs, tau);
     cd::loc::State st;
@@ -389,13 +390,13 @@ START_TEST(test_cd_step_end_to_end)
     std::vector<Vec3> truth;
     for (const Contact &c : cs)
         truth.push_back(contact_point(r, c));
-    double ext[CD_MAX_SENSORS][6], tau_ext[CD_MAX_JOINTS];
+    double ext[CD_MAX_SENSORS][6], tau_ext[kMaxJoints];
     sensor_residuals(r, cs, ext);
     joint_residuals(r, q, cs, tau_ext);
-    double qd0[CD_MAX_JOINTS] = {}, nbar[CD_MAX_COORDS];
+    double qd0[kMaxJoints] = {}, nbar[kMaxCoords];
     ck_assert_int_eq(cd_nbar(r.m, r.ws, q, qd0, nbar), 0);
-    cd_input in;
-    memset(&in, 0, sizeof in);
+    cd::StepInput in(7);
+    memset(in.wrench, 0, sizeof in.wrench);
     const int n = cd_model_joint_count(r.m);
     for (int j = 0; j < n; j++) {
         in.q[j] = q[j];
@@ -421,7 +422,7 @@ START_TEST(test_cd_step_end_to_end)
         }
     }
     in.dt = 1.0 / 8000;
-    cd_output out;
+    cd::StepOutput out(7);
     /* 0.6 s: every residual within e^-30 of its limit. */
     long before = cd_test_alloc_count();
     Eigen::internal::set_is_malloc_allowed(false);
@@ -554,7 +555,7 @@ START_TEST(test_one_axis_attribution)
         Pose L = r.link_pose(c.link);
         c.p_link = k.p_link;
         c.f = L.R * k.f_link;
-        double res[CD_MAX_SENSORS][6], tau[CD_MAX_JOINTS];
+        double res[CD_MAX_SENSORS][6], tau[kMaxJoints];
         residuals_1axis(r, {c}, res);
         joint_residuals(r, q, {c}, tau);
         cd::loc::State st;
@@ -613,7 +614,7 @@ START_TEST(test_joint_check_wrong_link)
     r.pose(q);
     std::mt19937 g(5);
     Contact c = sample_contact(r, "panda_link7", 20, g);
-    double res[CD_MAX_SENSORS][6], tau[CD_MAX_JOINTS];
+    double res[CD_MAX_SENSORS][6], tau[kMaxJoints];
     sensor_residuals(r, {c}, res);
     joint_residuals(r, q, {c}, tau);
     cd::loc::State st;
@@ -626,7 +627,7 @@ START_TEST(test_joint_check_wrong_link)
     ck_assert_msg(!(o.flags & CD_CONTACT_JOINT_MISMATCH), "right link flagged (ratio %.2f)", o.check_ratio);
     const double right = o.check_ratio;
     o.link = r.link_index("panda_link5");
-    cd::loc::joint_check(r.lm, r.nodes(), tau, &out);
+    cd::loc::joint_check(r.lm, r.nodes(), tau, st.scratch.data(), &out);
     ck_assert_msg((o.flags & CD_CONTACT_JOINT_MISMATCH) && o.last_joint >= 5, "wrong link not flagged: ratio %.2f, last %d",
                   o.check_ratio, o.last_joint);
     fprintf(stderr, "joint check: right link ratio %.3f, link 5 instead of 7: ratio %.2f (last joint %d)\n", right,
@@ -646,7 +647,7 @@ START_TEST(test_settling_handover)
     r.pose(q);
     std::mt19937 g(12);
     Contact c = sample_contact(r, "panda_hand", 20, g);
-    double full[CD_MAX_SENSORS][6], part[CD_MAX_SENSORS][6], tau[CD_MAX_JOINTS], tau_part[CD_MAX_JOINTS];
+    double full[CD_MAX_SENSORS][6], part[CD_MAX_SENSORS][6], tau[kMaxJoints], tau_part[kMaxJoints];
     sensor_residuals(r, {c}, full);
     joint_residuals(r, q, {c}, tau);
     const double frac = r.lm.cfg.seg[c.seg].settle_fraction;
@@ -654,7 +655,7 @@ START_TEST(test_settling_handover)
         for (int s = 0; s < CD_MAX_SENSORS; s++)
             for (int i = 0; i < 6; i++)
                 part[s][i] = k * full[s][i];
-        for (int j = 0; j < CD_MAX_JOINTS; j++)
+        for (int j = 0; j < kMaxJoints; j++)
             tau_part[j] = k * tau[j];
     };
     cd::loc::State st;

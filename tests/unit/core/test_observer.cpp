@@ -22,6 +22,7 @@
 #include <Eigen/Dense>
 
 #include "core/contactd_core.h"
+#include "core/step_io.hpp"
 #include "tests/unit/core/alloc_count.h"
 #include "tests/unit/core/naive_model.hpp"
 
@@ -206,7 +207,7 @@ struct Sim {
         VecX nb = nbar_of(q, qd), te = tau_ext(t, q);
         VecX tau_s = pdot + nb - te;
         VecX tau = control(t, q, qd);
-        memset(&in, 0, sizeof in);
+        memset(in.wrench, 0, sizeof in.wrench);
         for (int j = 0; j < n; j++) {
             in.q[j] = q[j];
             in.qd[j] = qd[j];
@@ -258,8 +259,8 @@ RunResult run(Sim &sim, double dt, int every, bool with_baseline)
     y.head(n) = qdes;
     y.segment(n, n) = sim.mass(qdes) * qddes;
     int steps = (int)std::lround(sim.T / dt);
-    cd_input in;
-    cd_output oe, oc, ob;
+    cd::StepInput in(sim.m);
+    cd::StepOutput oe(sim.m), oc(sim.m), ob(sim.m);
     for (int k = 0; k <= steps; k++) {
         double t = k * dt;
         if (k % every == 0) {
@@ -427,9 +428,8 @@ START_TEST(t_step_allocates_nothing)
     char err[1024];
     ck_assert_msg(cd_model_load("config/rig.yaml", &m, err, sizeof err) == 0, "%s", err);
     cd_ws *ws = cd_ws_new(m);
-    cd_input in;
-    cd_output out;
-    memset(&in, 0, sizeof in);
+    cd::StepInput in(m);
+    cd::StepOutput out(m);
     in.dt = 1.0 / 8000;
     for (int j = 0; j < 7; j++) {
         in.q[j] = 0.1 * j - 0.3;
@@ -504,8 +504,7 @@ START_TEST(t_step_sensor_conventions)
     std::vector<double> nb(nbar), g(7);
     cd_nbar(m, ws, q, qd, nb.data());
     cd_gravity(m, ws, q, g.data());
-    cd_input in;
-    memset(&in, 0, sizeof in);
+    cd::StepInput in(m);
     in.dt = 1.0 / 8000;
     for (int j = 0; j < 7; j++) {
         in.q[j] = q[j];
@@ -522,7 +521,7 @@ START_TEST(t_step_sensor_conventions)
         in.wrench[2][3 * k + 2] = -v[2];
     }
     in.wrench[1][0] = nb[cu];   // sensor_on_tool: +τ_s
-    cd_output out;
+    cd::StepOutput out(m);
     double worst = 0;
     for (int k = 0; k < 800; k++) {
         ck_assert_int_eq(cd_step(m, ws, &in, &out), 0);
@@ -557,9 +556,8 @@ START_TEST(t_step_bad_input)
     char err[1024];
     ck_assert_msg(cd_model_load("config/rig.yaml", &m, err, sizeof err) == 0, "%s", err);
     cd_ws *ws = cd_ws_new(m);
-    cd_input in;
-    cd_output out;
-    memset(&in, 0, sizeof in);
+    cd::StepInput in(m);
+    cd::StepOutput out(m);
     in.dt = 0;
     ck_assert_int_eq(cd_step(m, ws, &in, &out), CD_EINVAL);
     in.dt = 1e-4;

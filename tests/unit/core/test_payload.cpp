@@ -7,6 +7,7 @@
  * against readings generated from a known payload.
  */
 #include <cmath>
+#include "core/step_io.hpp"
 #include <cstdio>
 #include <cstring>
 #include <string>
@@ -19,6 +20,9 @@
 #include "tests/unit/core/file_util.h"
 
 #include <check.h>
+
+// Stack arrays of the tests (their rigs have fewer joints; the core has no bound).
+static constexpr int kMaxJoints = 64, kMaxCoords = kMaxJoints + 6 * CD_MAX_SENSORS;
 
 using namespace filetest;
 
@@ -88,7 +92,7 @@ void apply(const cd_model *m, cd_ws *ws, const cd_payload *p)
 // input sequence, physical or not).
 void input_at(int k, double dt, cd_input *in)
 {
-    memset(in, 0, sizeof *in);
+    memset(in->wrench, 0, sizeof in->wrench);
     in->dt = dt;
     const double t = k * dt;
     static const double q0[7] = { 0.1, -0.4, 0.2, -1.9, 0.1, 1.6, 0.7 };
@@ -189,9 +193,9 @@ START_TEST(t_payload_is_a_body)
     ck_assert_int_eq(nbar, cd_model_coord_count(ref));
     double worst = 0;
     for (int trial = 0; trial < 5; trial++) {
-        cd_input in;
+        cd::StepInput in(7);
         input_at(997 * trial + 13, 1e-3, &in);
-        double a[CD_MAX_COORDS], b[CD_MAX_COORDS], M1[49], M2[49];
+        double a[kMaxCoords], b[kMaxCoords], M1[49], M2[49];
         ck_assert_int_eq(cd_mass_matrix(m, ws, in.q, M1), 0);
         ck_assert_int_eq(cd_mass_matrix(ref, wr, in.q, M2), 0);
         for (int i = 0; i < n * n; i++)
@@ -218,9 +222,9 @@ START_TEST(t_payload_is_a_body)
         cd_ws *sa = cd_ws_new(m), *sb = cd_ws_new(ref);
         apply(m, sa, &p);
         double wstep = 0;
-        cd_output oa, ob;
+        cd::StepOutput oa(7), ob(7);
         for (int k = 0; k < 2000; k++) {
-            cd_input in;
+            cd::StepInput in(7);
             input_at(k, 1.0 / 8000, &in);
             ck_assert_int_eq(cd_step(m, sa, &in, &oa), 0);
             ck_assert_int_eq(cd_step(ref, sb, &in, &ob), 0);
@@ -240,9 +244,9 @@ START_TEST(t_payload_is_a_body)
     }
     // And the payload made a difference (the comparison is not vacuous).
     cd_ws *w0 = cd_ws_new(m);
-    cd_input in;
+    cd::StepInput in(7);
     input_at(13, 1e-3, &in);
-    double a[CD_MAX_COORDS], b[CD_MAX_COORDS];
+    double a[kMaxCoords], b[kMaxCoords];
     cd_nbar(m, w0, in.q, in.qd, a);
     cd_nbar(m, ws, in.q, in.qd, b);
     const int ce = cd_model_sensor_coord(m, 2);
@@ -276,9 +280,9 @@ START_TEST(t_static_weight_analytic)
     Vec3 g0(g[0], g[1], g[2]);
     double worst = 0;
     for (int trial = 0; trial < 4; trial++) {
-        cd_input in;
+        cd::StepInput in(7);
         input_at(1500 * trial + 7, 1e-3, &in);
-        double zero[CD_MAX_JOINTS] = {}, a[CD_MAX_COORDS], b[CD_MAX_COORDS];
+        double zero[kMaxJoints] = {}, a[kMaxCoords], b[kMaxCoords];
         cd_nbar(m, w0, in.q, zero, a);
         cd_nbar(m, w1, in.q, zero, b);
         double Rs[9], ps[3], Rl[9], pl[3];
@@ -344,8 +348,8 @@ void swap_against_reference(const cd_payload *from, const cd_payload *to, int mo
         a[i] = disc == CD_DISCRETE_TRAPEZOID ? (1 - h) / (1 + h) : std::exp(-cd_model_gain(m, i) * dt);
         c[i] = 0.5 * (1 - a[i]);
     }
-    cd_output oa, ob;
-    cd_input in;
+    cd::StepOutput oa(7), ob(7);
+    cd::StepInput in(7);
     auto res = [&](const cd_output &o, int i) { return i < 7 ? o.r_joint[i] : o.r_sensor[(i - 7) / 6][(i - 7) % 6]; };
     *dev = 0;
     *dev_sensor = 0;
@@ -356,9 +360,9 @@ void swap_against_reference(const cd_payload *from, const cd_payload *to, int mo
             for (int i = 0; i < nc; i++)
                 d0[i] = res(oa, i) - res(ob, i);
             // What a swap without re-basing would add: K Δp̄ at the last state.
-            cd_input last;
+            cd::StepInput last(7);
             input_at(k - 1, dt, &last);
-            double p1[CD_MAX_COORDS], p2[CD_MAX_COORDS], n1[CD_MAX_COORDS], n2[CD_MAX_COORDS];
+            double p1[kMaxCoords], p2[kMaxCoords], n1[kMaxCoords], n2[kMaxCoords];
             cd_momentum(m, scratch, last.q, last.qd, p1);
             cd_momentum(m, scratch_to, last.q, last.qd, p2);
             cd_nbar(m, scratch, last.q, last.qd, n1);
@@ -445,8 +449,8 @@ START_TEST(t_swap_allocates_nothing)
     cd_payload_prepared on, off;
     ck_assert_int_eq(cd_payload_prepare(m, &p, &on, nullptr, 0), 0);
     ck_assert_int_eq(cd_payload_prepare(m, nullptr, &off, nullptr, 0), 0);
-    cd_input in;
-    cd_output out;
+    cd::StepInput in(7);
+    cd::StepOutput out(7);
     input_at(0, 1.0 / 8000, &in);
     cd_step(m, ws, &in, &out);
     long before = cd_test_alloc_count();
@@ -516,7 +520,7 @@ namespace {
 // tool_on_sensor, device frame rotated +90 degrees about z).
 void reading(const cd_model *m, cd_ws *w, const double *q, double out[6])
 {
-    double zero[CD_MAX_JOINTS] = {}, nb[CD_MAX_COORDS];
+    double zero[kMaxJoints] = {}, nb[kMaxCoords];
     cd_nbar(m, w, q, zero, nb);
     int c = cd_model_sensor_coord(m, 2);
     // τ_s = sign R_dev w  =>  w = sign R_devᵀ τ_s, R_dev = Rz(90°).
@@ -549,7 +553,7 @@ START_TEST(t_identify_exact)
                                      { 0.3, -0.2, 0.1, -2.0, 1.4, 1.2, 0.3 },
                                      { -0.2, 0.1, -0.3, -1.6, -1.2, 2.6, -0.9 } };
     for (int i = 0; i < 3; i++) {
-        memcpy(poses[i].q, qs[i], sizeof qs[i]);
+        poses[i].q = qs[i];
         reading(m, truth, qs[i], poses[i].wrench);
     }
     cd_payload id;
@@ -575,10 +579,10 @@ START_TEST(t_identify_exact)
     ck_assert(!fit.com_observable && fit.poses == 1);
     ck_assert(std::fabs(id.mass - p.mass) < 1e-9);
     double Rl[9], pl[3], g[3];
-    cd_input in;
-    memset(&in, 0, sizeof in);
+    cd::StepInput in(7);
+    memset(in.wrench, 0, sizeof in.wrench);
     memcpy(in.q, qs[0], sizeof qs[0]);
-    double zero[CD_MAX_JOINTS] = {}, nb[CD_MAX_COORDS];
+    double zero[kMaxJoints] = {}, nb[kMaxCoords];
     cd_nbar(m, ws, in.q, zero, nb);
     cd_ws_link_pose(ws, p.link, Rl, pl);
     cd_model_gravity_vector(m, g);
@@ -600,6 +604,8 @@ START_TEST(t_identify_errors)
     cd_ws *ws = cd_ws_new(m);
     cd_payload_pose pose;
     memset(&pose, 0, sizeof pose);
+    static const double q7[7] = {};
+    pose.q = q7;
     cd_payload id;
     char why[256];
     ck_assert_int_eq(cd_payload_identify(m, ws, cd_model_link_index(m, "rig_mount"), &pose, 1, &id, nullptr, why,

@@ -7,6 +7,7 @@
  * whole cd_step with contacts localized on the meshes without allocating.
  */
 #include <cmath>
+#include "core/step_io.hpp"
 #include <cstdio>
 #include <random>
 #include <string>
@@ -122,8 +123,8 @@ START_TEST(t_published_rig_mesh_step_no_alloc)
     ck_assert_int_gt(tris, 1000);
     cd_ws *ws = cd_ws_new(m);
     const int n = cd_model_joint_count(m);
-    cd_input in;
-    memset(&in, 0, sizeof in);
+    cd::StepInput in(n);
+    
     const double q0[7] = { 0.3, -0.4, 0.2, -2.0, 0.1, 1.8, 0.6 };
     for (int j = 0; j < n; j++)
         in.q[j] = q0[j];
@@ -169,7 +170,7 @@ START_TEST(t_published_rig_mesh_step_no_alloc)
             in.wrench[s][3 + k] = rm[k];
         }
     }
-    cd_output out;
+    cd::StepOutput out(n);
     ck_assert_int_eq(cd_step(m, ws, &in, &out), 0);
     long before = cd_test_alloc_count();
     Eigen::internal::set_is_malloc_allowed(false);

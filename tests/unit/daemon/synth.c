@@ -59,7 +59,7 @@ static void solve6(double A[6][6], double b[6], double x[6])
 static void reading_at_rest(const cd_model *m, cd_ws *ws, const cdd_config *c, int s, const double *q,
 			    double w[6])
 {
-	double nbar[CD_MAX_COORDS], qd[CD_MAX_JOINTS] = { 0 };
+	double nbar[CD_MAX_JOINTS + 6 * CD_MAX_SENSORS], qd[CD_MAX_JOINTS] = { 0 };
 	cd_nbar(m, ws, q, qd, nbar);
 	int c0 = cd_model_sensor_coord(m, s);
 	const double *R = c->sensor_conv[s].R;
