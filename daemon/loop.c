@@ -798,6 +798,17 @@ static void tare_step(cdd_loop *L)
 	L->tare_sensor = -1;
 }
 
+/* An output of no step: zeros, its joint arrays kept where they are. */
+static void clear_output(cd_output *out, int njoints)
+{
+	double *rj = out->r_joint, *rjd = out->r_joint_detect;
+	memset(out, 0, sizeof *out);
+	out->r_joint = rj;
+	out->r_joint_detect = rjd;
+	memset(rj, 0, (size_t)njoints * sizeof(double));
+	memset(rjd, 0, (size_t)njoints * sizeof(double));
+}
+
 void cdd_loop_tick(cdd_loop *L, int64_t t_ns, int64_t age_ns)
 {
 	cdd_record *rec = cdd_ring_reserve(&L->ring);
@@ -889,10 +900,10 @@ void cdd_loop_tick(cdd_loop *L, int64_t t_ns, int64_t age_ns)
 			cdd_health_fault(&L->health, CDD_CAUSE_STEP_ERROR, -1, L->tick, &hf);
 			if (hf.transition && !ho.transition)
 				ho = hf;
-			memset(out, 0, sizeof *out);
+			clear_output(out, L->njoints);
 		}
 	} else {
-		memset(out, 0, sizeof *out);
+		clear_output(out, L->njoints);
 	}
 
 	/* An invalid sensor invalidates its segment and the one above it, whose

@@ -149,7 +149,7 @@ static void publish_residual(cdd_pub *P, const cdd_record *r)
 	m.state = r->state;
 	m.njoints = nj;
 	m.joint_names = jn;
-	m.joint_residual = (double *)r->out.r_joint;
+	m.joint_residual = (double *)r->r_joint;
 	m.q = (double *)r->in.q;
 	m.qd = (double *)r->in.qd;
 	m.tau = (double *)r->in.tau;

@@ -69,7 +69,7 @@ static void capture_drain(void *arg)
 		if (r->tick < 8000) {
 			int k = (int)r->tick;
 			for (int j = 0; j < 7; j++)
-				c->rj[k][j] = r->out.r_joint[j];
+				c->rj[k][j] = r->r_joint[j];
 			for (int s = 0; s < 3; s++) {
 				memcpy(c->rs_base[k][s], r->out.r_sensor_base[s], sizeof c->rs_base[k][s]);
 				c->sv[k][s] = r->sensor_valid[s];
