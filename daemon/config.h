@@ -3,7 +3,7 @@
  * sections belong to the core (cd_model_load) and are skipped here.
  *
  * cdd_config_load() validates everything it can without touching a bus or loading
- * the model; cdd_config_bind() then checks the config against the loaded model and
+ * the model; cdd_loop_init() then checks the config against the loaded model and
  * the DBC (joint and sensor names, messages, signals). Both run before anything
  * starts and refuse with "FILE:LINE: key 'a.b': expected ..., got ...".
  *
@@ -38,7 +38,7 @@
 /* Per bus: the messages it carries and their rates (kernel filters, bus load). */
 #define CDD_BUS_MAX_MSGS CD_BUS_MAX_IDS
 typedef struct {
-	char name[CD_NAME_MAX];
+	char name[CD_DBC_NAME_MAX];
 	double rate_hz;
 	int line;
 } cdd_msg_cfg;
@@ -69,21 +69,12 @@ typedef struct {
 	cd_joint_config joint[CD_MAX_JOINTS];
 	int joint_line[CD_MAX_JOINTS];
 	int nft;
-	cd_ft_config ft[CD_MAX_FT];
-	bool ft_bias_given[CD_MAX_FT];
-	int ft_line[CD_MAX_FT];
+	cd_ft_config ft[CD_MAX_SENSORS];
+	bool ft_bias_given[CD_MAX_SENSORS];
+	int ft_line[CD_MAX_SENSORS];
 	int ntorque;
-	cd_torque_config torque[CD_MAX_TORQUE];
-	int torque_line[CD_MAX_TORQUE];
-
-	/* From the core's `model.sensors` (read, not validated, here): the device
-	 * convention needed to predict a sensor's reading at rest for the auto bias. */
-	int nsensor_conv;
-	struct {
-		char name[CD_NAME_MAX];
-		int sign;               /* -1 tool_on_sensor, +1 sensor_on_tool */
-		double R[9];            /* device frame in the sensor-joint frame */
-	} sensor_conv[CD_MAX_SENSORS];
+	cd_torque_config torque[CD_MAX_SENSORS];
+	int torque_line[CD_MAX_SENSORS];
 
 	struct {
 		int priority;           /* SCHED_FIFO priority 1..99; 0 = stay SCHED_OTHER */
@@ -103,6 +94,8 @@ typedef struct {
 		double status_hz;       /* status messages per second */
 		double contacts_hz;     /* contacts_t heartbeat, messages per second */
 		bool network;           /* the group may be reached from other hosts */
+		char sign_key[PATH_MAX];  /* Ed25519 seed (hex) the outputs are signed with; "" unsigned */
+		char public_key[PATH_MAX];/* its public half, for the supervisors (checked against it) */
 		bool udpm;              /* url is udpm:// (group/port/ttl below valid) */
 		char group[64];         /* udpm: multicast address */
 		int port;

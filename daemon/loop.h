@@ -42,6 +42,8 @@ typedef struct {
 	uint64_t drops;         /* kernel queue overflows */
 	uint64_t errors;        /* error frames + read errors */
 	uint64_t bad;           /* frames the devices refused (length, kind) */
+	uint64_t wrong;         /* frames of a message this bus does not carry (refused) */
+	uint64_t refuted;       /* bus-off reports the bus's own traffic contradicted */
 	int8_t state;           /* cd_bus_state, or -1 offline */
 } cdd_bus_counters;
 
@@ -202,7 +204,7 @@ typedef struct cdd_loop {
 	int njoints, nsensors;
 	int joint_dev[CD_MAX_JOINTS];      /* model joint -> devset joint index */
 	int sensor_dev[CD_MAX_SENSORS];    /* model sensor -> devset F/T or torque index */
-	char sensor_kind[CD_MAX_SENSORS];  /* 'f' F/T, 't' torque */
+	cd_dev_kind sensor_kind[CD_MAX_SENSORS]; /* CD_DEV_FT or CD_DEV_TORQUE */
 	double offset[CD_MAX_SENSORS][6];  /* device-frame correction (auto bias) */
 	double period_ns;
 	double rate_hz;

@@ -1,4 +1,4 @@
-/* Issue 12, finding 1: one datagram crashed the daemon (a command_t string
+/* One datagram crashed the daemon (a command_t string
  * length of 0xFFFFFFFF, nparams 2^31-1), the monitor and the supervisor (the
  * same in status_t and contacts_t). Those datagrams, built byte by byte here,
  * are refused by the checked decoding with a reason, before lcm-gen's decoder
@@ -104,6 +104,7 @@ START_TEST(t_crafted_contacts_status)
 	pos = 0;
 	be64((uint64_t)__contactd_contacts_t_get_hash());
 	be64(1), be64(2), be64(3);   /* utime, tick, seq */
+	be64(4);                     /* instance */
 	u8(1);                       /* state */
 	be64(0);                     /* events_seq */
 	be32(0);                     /* nsuppressed */
