@@ -172,6 +172,11 @@ int cdd_loop_init(cdd_loop *L, const cdd_config *cfg, const cd_model *model, boo
 	for (int g = 0; g < cd_model_segment_count(model) && g < CD_MAX_SEGMENTS; g++)
 		cd_ws_contact_thresholds(L->ws, g, L->thresholds[g]);
 	L->prev_state = CDD_STATE_INIT;
+	L->in.q = L->in_q;
+	L->in.qd = L->in_qd;
+	L->in.tau = L->in_tau;
+	L->out_scratch.r_joint = L->scratch_rj;
+	L->out_scratch.r_joint_detect = L->scratch_rjd;
 	L->out = &L->out_scratch;
 	/* The workspace starts with payloads.active (cd_ws_new). */
 	L->payload_source = cd_model_payload_startup(model) >= 0 ? CDD_PAYLOAD_PRESET : CDD_PAYLOAD_NONE;
@@ -827,6 +832,17 @@ static void tare_step(cdd_loop *L)
 	L->tare_sensor = -1;
 }
 
+/* An output of no step: zeros, its joint arrays kept where they are. */
+static void clear_output(cd_output *out, int njoints)
+{
+	double *rj = out->r_joint, *rjd = out->r_joint_detect;
+	memset(out, 0, sizeof *out);
+	out->r_joint = rj;
+	out->r_joint_detect = rjd;
+	memset(rj, 0, (size_t)njoints * sizeof(double));
+	memset(rjd, 0, (size_t)njoints * sizeof(double));
+}
+
 void cdd_loop_tick(cdd_loop *L, int64_t t_ns, int64_t age_ns)
 {
 	cdd_record *rec = cdd_ring_reserve(&L->ring);
@@ -835,6 +851,10 @@ void cdd_loop_tick(cdd_loop *L, int64_t t_ns, int64_t age_ns)
 		rec = &scratch;      /* still run the tick; the record is dropped below */
 	/* The step's output goes straight into the record (4 KB not copied). */
 	cd_output *out = rec == &scratch ? &L->out_scratch : &rec->out;
+	if (out == &rec->out) {
+		out->r_joint = rec->r_joint;
+		out->r_joint_detect = rec->r_joint_detect;
+	}
 	L->out = out;
 	L->t_out = t_ns;
 	latch_flush(L);
@@ -914,10 +934,10 @@ void cdd_loop_tick(cdd_loop *L, int64_t t_ns, int64_t age_ns)
 			cdd_health_fault(&L->health, CDD_CAUSE_STEP_ERROR, -1, L->tick, &hf);
 			if (hf.transition && !ho.transition)
 				ho = hf;
-			memset(out, 0, sizeof *out);
+			clear_output(out, L->njoints);
 		}
 	} else {
-		memset(out, 0, sizeof *out);
+		clear_output(out, L->njoints);
 	}
 
 	/* An invalid sensor invalidates its segment and the one above it, whose
@@ -1004,7 +1024,11 @@ void cdd_loop_tick(cdd_loop *L, int64_t t_ns, int64_t age_ns)
 	cd_devset_stats_get(L->ds, &dst);
 	rec->unknown_frames = dst.unknown_id;
 	memcpy(rec->thresholds, L->thresholds, sizeof rec->thresholds);
-	rec->in = L->in;
+	memcpy(rec->in.q, L->in.q, (size_t)L->njoints * sizeof(double));
+	memcpy(rec->in.qd, L->in.qd, (size_t)L->njoints * sizeof(double));
+	memcpy(rec->in.tau, L->in.tau, (size_t)L->njoints * sizeof(double));
+	memcpy(rec->in.wrench, L->in.wrench, sizeof rec->in.wrench);
+	rec->in.dt = L->in.dt;
 	rec->wake_ns = L->last_wake_ns;
 	rec->compute_ns = L->last_compute_ns;
 	rec->overruns = L->overruns;
