@@ -201,10 +201,361 @@ static int name_into(cdd_yaml *y, yaml_node_t *map, const char *path, char *out,
 	return cdd_yaml_str(y, n, p, out, cap);
 }
 
+/* One message of buses[].messages written as a mapping: NAME: rate_hz, or
+ * NAME: {rate_hz, id_mask, min_len, on_sync}. */
+static int parse_msg_opts(cdd_yaml *y, yaml_node_t *v, const char *pk, cdd_msg_cfg *m)
+{
+	static const char *const keys[] = { "rate_hz", "id_mask", "min_len", "on_sync", NULL };
+	if (v->type != YAML_MAPPING_NODE)
+		return cdd_yaml_double(y, v, pk, 0.001, 100000, &m->rate_hz);
+	if (cdd_yaml_check_keys(y, v, pk, keys))
+		return -EINVAL;
+	char p[200];
+	yaml_node_t *r = cdd_yaml_get(y, v, "rate_hz");
+	snprintf(p, sizeof p, "%s.rate_hz", pk);
+	if (!r)
+		return cdd_yaml_error(y, v, p, "expected the message's rate in Hz, got nothing");
+	if (cdd_yaml_double(y, r, p, 0.001, 100000, &m->rate_hz))
+		return -EINVAL;
+	long long x;
+	if ((r = cdd_yaml_get(y, v, "id_mask"))) {
+		snprintf(p, sizeof p, "%s.id_mask", pk);
+		if (cdd_yaml_int(y, r, p, 1, 0x1FFFFFFF, &x))
+			return -EINVAL;
+		m->id_mask = (uint32_t)x;
+	}
+	if ((r = cdd_yaml_get(y, v, "min_len"))) {
+		snprintf(p, sizeof p, "%s.min_len", pk);
+		if (cdd_yaml_int(y, r, p, 1, 64, &x))
+			return -EINVAL;
+		m->min_len = (int)x;
+	}
+	if ((r = cdd_yaml_get(y, v, "on_sync"))) {
+		snprintf(p, sizeof p, "%s.on_sync", pk);
+		if (cdd_yaml_bool(y, r, p, &m->on_sync))
+			return -EINVAL;
+	}
+	return 0;
+}
+
+/* A list of bytes 0..255, at most `max`. */
+static int parse_bytes(cdd_yaml *y, yaml_node_t *v, const char *p, int max, uint8_t *out, int *n)
+{
+	int len = cdd_yaml_seq_len(v);
+	if (len < 0 || len > max)
+		return cdd_yaml_error(y, v, p, "expected a list of 0..%d bytes, got %s", max,
+				      len < 0 ? "no list" : "more");
+	for (int k = 0; k < len; k++) {
+		char pk[200];
+		long long b;
+		snprintf(pk, sizeof pk, "%s[%d]", p, k);
+		if (cdd_yaml_int(y, cdd_yaml_seq_item(y, v, k), pk, 0, 255, &b))
+			return -EINVAL;
+		out[k] = (uint8_t)b;
+	}
+	*n = len;
+	return 0;
+}
+
+static int parse_transmit(cdd_yaml *y, yaml_node_t *v, const char *path, cdd_bus_cfg *bc)
+{
+	static const char *const keys[] = { "name", "id", "ext", "rtr", "len", "data", "on", "device",
+		"retry_ms", "every_ticks", "rate_hz", NULL };
+	static const char *const events[] = { "start", "reopen", "boot", "silence", NULL };
+	int len = cdd_yaml_seq_len(v);
+	char p[160], pk[200];
+	snprintf(p, sizeof p, "%s.transmit", path);
+	if (len < 0 || len > CDD_BUS_MAX_TX)
+		return cdd_yaml_error(y, v, p, "expected a list of 0..%d frames, got %s", CDD_BUS_MAX_TX,
+				      len < 0 ? "no list" : "more");
+	for (int i = 0; i < len; i++) {
+		yaml_node_t *t = cdd_yaml_seq_item(y, v, i), *x;
+		cdd_tx_cfg *tx = &bc->tx[bc->ntx];
+		char tp[180];
+		memset(tx, 0, sizeof *tx);
+		snprintf(tp, sizeof tp, "%s[%d]", p, i);
+		if (cdd_yaml_check_keys(y, t, tp, keys))
+			return -EINVAL;
+		tx->line = cdd_yaml_line(t);
+		tx->origin = CDD_TXO_CONFIG;
+		snprintf(pk, sizeof pk, "%s.name", tp);
+		if (!(x = cdd_yaml_get(y, t, "name")))
+			return cdd_yaml_error(y, t, pk, "expected a name for the frame, got nothing");
+		if (cdd_yaml_str(y, x, pk, tx->name, sizeof tx->name))
+			return -EINVAL;
+		for (int k = 0; k < bc->ntx; k++)
+			if (!strcmp(bc->tx[k].name, tx->name))
+				return cdd_yaml_error(y, x, pk, "expected a name unique on the bus, got '%s' twice", tx->name);
+		if ((x = cdd_yaml_get(y, t, "ext"))) {
+			snprintf(pk, sizeof pk, "%s.ext", tp);
+			if (cdd_yaml_bool(y, x, pk, &tx->ext))
+				return -EINVAL;
+		}
+		snprintf(pk, sizeof pk, "%s.id", tp);
+		if (!(x = cdd_yaml_get(y, t, "id")))
+			return cdd_yaml_error(y, t, pk, "expected the frame's identifier, got nothing");
+		long long id, l;
+		if (cdd_yaml_int(y, x, pk, 0, tx->ext ? 0x1FFFFFFF : 0x7FF, &id))
+			return -EINVAL;
+		tx->id = (uint32_t)id;
+		if ((x = cdd_yaml_get(y, t, "rtr"))) {
+			snprintf(pk, sizeof pk, "%s.rtr", tp);
+			if (cdd_yaml_bool(y, x, pk, &tx->rtr))
+				return -EINVAL;
+		}
+		yaml_node_t *d = cdd_yaml_get(y, t, "data"), *ln = cdd_yaml_get(y, t, "len");
+		snprintf(pk, sizeof pk, "%s.data", tp);
+		if (tx->rtr) {
+			if (d)
+				return cdd_yaml_error(y, d, pk, "expected no data in a remote request (rtr: true), got some");
+			snprintf(pk, sizeof pk, "%s.len", tp);
+			if (!ln)
+				return cdd_yaml_error(y, t, pk, "expected the length the remote request asks for, got nothing");
+			if (cdd_yaml_int(y, ln, pk, 0, 8, &l))
+				return -EINVAL;
+			tx->len = (uint8_t)l;
+		} else {
+			int nb = 0;
+			if (!d)
+				return cdd_yaml_error(y, t, pk, "expected the frame's bytes (a list, [] for none), got nothing");
+			if (parse_bytes(y, d, pk, 8, tx->data, &nb))
+				return -EINVAL;
+			tx->len = (uint8_t)nb;
+			if (ln) {
+				snprintf(pk, sizeof pk, "%s.len", tp);
+				return cdd_yaml_error(y, ln, pk, "expected no len with data (its length is the data's), got one");
+			}
+		}
+		if ((x = cdd_yaml_get(y, t, "on"))) {
+			snprintf(pk, sizeof pk, "%s.on", tp);
+			int ne = cdd_yaml_seq_len(x);
+			if (ne < 1)
+				return cdd_yaml_error(y, x, pk, "expected a list of start | reopen | boot | silence, got %s",
+						      ne < 0 ? "no list" : "an empty one");
+			for (int k = 0; k < ne; k++) {
+				int e;
+				char pe[220];
+				snprintf(pe, sizeof pe, "%s[%d]", pk, k);
+				if (cdd_yaml_enum(y, cdd_yaml_seq_item(y, x, k), pe, events, &e))
+					return -EINVAL;
+				tx->on |= 1u << e;
+			}
+		}
+		if ((x = cdd_yaml_get(y, t, "device"))) {
+			snprintf(pk, sizeof pk, "%s.device", tp);
+			if (cdd_yaml_str(y, x, pk, tx->device, sizeof tx->device))
+				return -EINVAL;
+		}
+		if ((tx->on & (CDD_TX_BOOT | CDD_TX_SILENCE)) && !tx->device[0]) {
+			snprintf(pk, sizeof pk, "%s.device", tp);
+			return cdd_yaml_error(y, t, pk, "expected the device whose boot-up or silence sends it, got nothing");
+		}
+		if ((x = cdd_yaml_get(y, t, "retry_ms"))) {
+			snprintf(pk, sizeof pk, "%s.retry_ms", tp);
+			if (!(tx->on & CDD_TX_SILENCE))
+				return cdd_yaml_error(y, x, pk, "expected retry_ms only with on: [silence], got it without");
+			if (cdd_yaml_double(y, x, pk, 1, 60000, &tx->retry_ms))
+				return -EINVAL;
+		}
+		long long every;
+		if ((x = cdd_yaml_get(y, t, "every_ticks"))) {
+			snprintf(pk, sizeof pk, "%s.every_ticks", tp);
+			if (cdd_yaml_int(y, x, pk, 1, 1000000, &every))
+				return -EINVAL;
+			tx->every_ticks = (int)every;
+		}
+		if ((x = cdd_yaml_get(y, t, "rate_hz"))) {
+			snprintf(pk, sizeof pk, "%s.rate_hz", tp);
+			if (tx->every_ticks)
+				return cdd_yaml_error(y, x, pk, "expected every_ticks or rate_hz, got both");
+			if (cdd_yaml_double(y, x, pk, 0.001, 100000, &tx->rate_hz))
+				return -EINVAL;
+		}
+		if (!tx->on && !tx->every_ticks && tx->rate_hz == 0)
+			return cdd_yaml_error(y, t, tp, "expected when to send it (on: [...], every_ticks or rate_hz), got nothing");
+		bc->ntx++;
+	}
+	return 0;
+}
+
+static int parse_packets(cdd_yaml *y, yaml_node_t *v, const char *path, cdd_bus_cfg *bc)
+{
+	static const char *const keys[] = { "message", "parts", "header", "checksum", NULL };
+	static const char *const sums[] = { "none", "sum16be", "sum16le", "sum8", "xor8", NULL };
+	int len = cdd_yaml_seq_len(v);
+	char p[160], pk[200];
+	snprintf(p, sizeof p, "%s.packets", path);
+	if (len < 0 || len > CDD_BUS_MAX_PACKETS)
+		return cdd_yaml_error(y, v, p, "expected a list of 0..%d packets, got %s", CDD_BUS_MAX_PACKETS,
+				      len < 0 ? "no list" : "more");
+	for (int i = 0; i < len; i++) {
+		yaml_node_t *t = cdd_yaml_seq_item(y, v, i), *x;
+		cdd_packet_cfg *pc = &bc->packet[i];
+		char tp[180];
+		memset(pc, 0, sizeof *pc);
+		snprintf(tp, sizeof tp, "%s[%d]", p, i);
+		if (cdd_yaml_check_keys(y, t, tp, keys))
+			return -EINVAL;
+		pc->line = cdd_yaml_line(t);
+		snprintf(pk, sizeof pk, "%s.message", tp);
+		if (!(x = cdd_yaml_get(y, t, "message")))
+			return cdd_yaml_error(y, t, pk, "expected the DBC message of the whole packet, got nothing");
+		if (cdd_yaml_str(y, x, pk, pc->p.message, sizeof pc->p.message))
+			return -EINVAL;
+		snprintf(pk, sizeof pk, "%s.parts", tp);
+		x = cdd_yaml_get(y, t, "parts");
+		int np = x ? cdd_yaml_seq_len(x) : -1;
+		if (np < 1 || np > CD_PACKET_MAX_PARTS)
+			return cdd_yaml_error(y, x ? x : t, pk, "expected the list of 1..%d messages the packet comes in, in order, got %s",
+					      CD_PACKET_MAX_PARTS, np < 0 ? "none" : "another length");
+		for (int k = 0; k < np; k++) {
+			char pe[220];
+			snprintf(pe, sizeof pe, "%s[%d]", pk, k);
+			if (cdd_yaml_str(y, cdd_yaml_seq_item(y, x, k), pe, pc->p.part[k], CD_DBC_NAME_MAX))
+				return -EINVAL;
+		}
+		pc->p.n_parts = (unsigned)np;
+		if ((x = cdd_yaml_get(y, t, "header"))) {
+			int nh = 0;
+			snprintf(pk, sizeof pk, "%s.header", tp);
+			if (parse_bytes(y, x, pk, CD_PACKET_MAX_HEADER, pc->p.header, &nh))
+				return -EINVAL;
+			pc->p.n_header = (unsigned)nh;
+		}
+		if ((x = cdd_yaml_get(y, t, "checksum"))) {
+			int e;
+			snprintf(pk, sizeof pk, "%s.checksum", tp);
+			if (cdd_yaml_enum(y, x, pk, sums, &e))
+				return -EINVAL;
+			pc->p.checksum = (cd_checksum)e;
+		}
+	}
+	bc->npackets = len;
+	return 0;
+}
+
+static int parse_canopen(cdd_yaml *y, yaml_node_t *v, const char *path, cdd_bus_cfg *bc)
+{
+	static const char *const keys[] = { "role", "sync_id", "sync_every_ticks", "nmt_retry_ms", "nodes", NULL };
+	static const char *const nkeys[] = { "id", "device", "heartbeat_ms", NULL };
+	static const char *const roles[] = { "master", "passive", NULL };
+	char p[160], pk[200];
+	cdd_canopen_cfg *co = &bc->canopen;
+	snprintf(p, sizeof p, "%s.canopen", path);
+	if (cdd_yaml_check_keys(y, v, p, keys))
+		return -EINVAL;
+	co->enabled = true;
+	co->line = cdd_yaml_line(v);
+	co->sync_id = 0x080;
+	co->sync_every_ticks = 1;
+	co->nmt_retry_ms = 100;
+	yaml_node_t *x;
+	int role;
+	snprintf(pk, sizeof pk, "%s.role", p);
+	if (!(x = cdd_yaml_get(y, v, "role")))
+		return cdd_yaml_error(y, v, pk, "expected master (contactd starts the nodes and produces SYNC) or passive "
+				      "(another process does; contactd only listens), got nothing");
+	if (cdd_yaml_enum(y, x, pk, roles, &role))
+		return -EINVAL;
+	co->master = role == 0;
+	long long id;
+	if ((x = cdd_yaml_get(y, v, "sync_id"))) {
+		snprintf(pk, sizeof pk, "%s.sync_id", p);
+		if (cdd_yaml_int(y, x, pk, 1, 0x7FF, &id))
+			return -EINVAL;
+		co->sync_id = (uint32_t)id;
+	}
+	if ((x = cdd_yaml_get(y, v, "sync_every_ticks"))) {
+		snprintf(pk, sizeof pk, "%s.sync_every_ticks", p);
+		if (!co->master)
+			return cdd_yaml_error(y, x, pk, "expected no SYNC period in passive mode (the master produces it), got one");
+		if (cdd_yaml_int(y, x, pk, 1, 100000, &id))
+			return -EINVAL;
+		co->sync_every_ticks = (int)id;
+	}
+	if ((x = cdd_yaml_get(y, v, "nmt_retry_ms"))) {
+		snprintf(pk, sizeof pk, "%s.nmt_retry_ms", p);
+		if (!co->master)
+			return cdd_yaml_error(y, x, pk, "expected no NMT in passive mode, got nmt_retry_ms");
+		if (cdd_yaml_double(y, x, pk, 1, 60000, &co->nmt_retry_ms))
+			return -EINVAL;
+	}
+	snprintf(pk, sizeof pk, "%s.nodes", p);
+	x = cdd_yaml_get(y, v, "nodes");
+	int nn = x ? cdd_yaml_seq_len(x) : -1;
+	if (nn < 1 || nn > CDD_BUS_MAX_NODES)
+		return cdd_yaml_error(y, x ? x : v, pk, "expected a list of 1..%d nodes {id, device}, got %s",
+				      CDD_BUS_MAX_NODES, nn < 0 ? "none" : "more");
+	for (int i = 0; i < nn; i++) {
+		yaml_node_t *e = cdd_yaml_seq_item(y, x, i), *f;
+		char np[220], ne[240];
+		snprintf(np, sizeof np, "%s[%d]", pk, i);
+		if (cdd_yaml_check_keys(y, e, np, nkeys))
+			return -EINVAL;
+		co->node[i].line = cdd_yaml_line(e);
+		snprintf(ne, sizeof ne, "%s.id", np);
+		if (!(f = cdd_yaml_get(y, e, "id")))
+			return cdd_yaml_error(y, e, ne, "expected the node id 1..127, got nothing");
+		if (cdd_yaml_int(y, f, ne, 1, 127, &id))
+			return -EINVAL;
+		co->node[i].id = (int)id;
+		for (int k = 0; k < i; k++)
+			if (co->node[k].id == co->node[i].id)
+				return cdd_yaml_error(y, f, ne, "expected each node id once on the bus, got %d twice", (int)id);
+		snprintf(ne, sizeof ne, "%s.device", np);
+		if (!(f = cdd_yaml_get(y, e, "device")))
+			return cdd_yaml_error(y, e, ne, "expected the device (devices: name) the node is, got nothing");
+		if (cdd_yaml_str(y, f, ne, co->node[i].device, sizeof co->node[i].device))
+			return -EINVAL;
+		if ((f = cdd_yaml_get(y, e, "heartbeat_ms"))) {
+			snprintf(ne, sizeof ne, "%s.heartbeat_ms", np);
+			if (cdd_yaml_double(y, f, ne, 1, 65535, &co->node[i].heartbeat_ms))
+				return -EINVAL;
+		}
+	}
+	co->nnodes = nn;
+	return 0;
+}
+
+/* What canopen: makes contactd send as the master: each node's NMT start
+ * (start, reopen, its boot-up, its silence) and the SYNC. */
+static int canopen_transmit(cdd_yaml *y, yaml_node_t *b, const char *path, cdd_bus_cfg *bc)
+{
+	cdd_canopen_cfg *co = &bc->canopen;
+	if (!co->master)
+		return 0;
+	if (bc->ntx + co->nnodes + 1 > CDD_BUS_MAX_TX)
+		return cdd_yaml_error(y, b, path, "expected at most %d frames to send with the CANopen master's, got more",
+				      CDD_BUS_MAX_TX);
+	for (int i = 0; i < co->nnodes; i++) {
+		cdd_tx_cfg *tx = &bc->tx[bc->ntx++];
+		memset(tx, 0, sizeof *tx);
+		snprintf(tx->name, sizeof tx->name, "nmt_start_%d", co->node[i].id);
+		tx->id = 0x000;
+		tx->len = 2;
+		tx->data[0] = 0x01;   /* CiA 301 NMT: start remote node */
+		tx->data[1] = (uint8_t)co->node[i].id;
+		tx->on = CDD_TX_START | CDD_TX_REOPEN | CDD_TX_BOOT | CDD_TX_SILENCE;
+		snprintf(tx->device, sizeof tx->device, "%s", co->node[i].device);
+		tx->retry_ms = co->nmt_retry_ms;
+		tx->origin = CDD_TXO_NMT;
+		tx->line = co->node[i].line;
+	}
+	cdd_tx_cfg *tx = &bc->tx[bc->ntx++];
+	memset(tx, 0, sizeof *tx);
+	snprintf(tx->name, sizeof tx->name, "sync");
+	tx->id = co->sync_id;
+	tx->len = 0;
+	tx->every_ticks = co->sync_every_ticks;
+	tx->origin = CDD_TXO_SYNC;
+	tx->line = co->line;
+	return 0;
+}
+
 static int parse_buses(cdd_yaml *y, yaml_node_t *n, cdd_config *c)
 {
 	static const char *const keys[] = { "name", "iface", "fd", "bitrate", "data_bitrate",
-		"rate_hz", "messages", "force_load", NULL };
+		"rate_hz", "messages", "force_load", "transmit", "packets", "canopen", NULL };
 	int len = cdd_yaml_seq_len(n);
 	if (len < 1 || len > CDD_MAX_BUSES)
 		return cdd_yaml_error(y, n, "buses", "expected a list of 1..%d buses, got %s",
@@ -301,7 +652,7 @@ static int parse_buses(cdd_yaml *y, yaml_node_t *n, cdd_config *c)
 				char pk[160];
 				snprintf(pk, sizeof pk, "%s.%s", p, cdd_yaml_text(k));
 				if (cdd_yaml_str(y, k, pk, bc->msg[m].name, CD_DBC_NAME_MAX) ||
-				    cdd_yaml_double(y, val, pk, 0.001, 100000, &bc->msg[m].rate_hz))
+				    parse_msg_opts(y, val, pk, &bc->msg[m]))
 					return -EINVAL;
 				bc->msg[m].line = cdd_yaml_line(k);
 			}
@@ -310,6 +661,23 @@ static int parse_buses(cdd_yaml *y, yaml_node_t *n, cdd_config *c)
 			return cdd_yaml_error(y, v, p, "expected a list of message names or a mapping NAME: rate_hz, got '%s'",
 					      cdd_yaml_text(v));
 		}
+		if ((v = cdd_yaml_get(y, b, "transmit")) && parse_transmit(y, v, path, bc))
+			return -EINVAL;
+		if ((v = cdd_yaml_get(y, b, "packets")) && parse_packets(y, v, path, bc))
+			return -EINVAL;
+		if ((v = cdd_yaml_get(y, b, "canopen"))) {
+			if (parse_canopen(y, v, path, bc))
+				return -EINVAL;
+			/* Passive: another master runs the network; contactd sends nothing on it. */
+			if (!bc->canopen.master && bc->ntx) {
+				snprintf(p, sizeof p, "%s.transmit", path);
+				return cdd_yaml_error(y, cdd_yaml_get(y, b, "transmit"), p,
+						      "expected nothing to send on a bus whose CANopen role is passive, got %d frames",
+						      bc->ntx);
+			}
+			if (canopen_transmit(y, b, path, bc))
+				return -EINVAL;
+		}
 		/* A message on two buses would be decoded twice. */
 		for (int k = 0; k < bc->nmsgs; k++)
 			for (int o = 0; o <= i; o++)
@@ -317,6 +685,21 @@ static int parse_buses(cdd_yaml *y, yaml_node_t *n, cdd_config *c)
 					if (!strcmp(c->bus[o].msg[l].name, bc->msg[k].name))
 						return cdd_yaml_error(y, v, p, "expected each message on one bus once, got '%s' twice",
 								      bc->msg[k].name);
+	}
+	return 0;
+}
+
+/* The period of a message at its configured rate, ns (0: no bus carries it;
+ * a packet: its first part's). */
+static int64_t msg_period_ns(const cdd_config *c, const char *name)
+{
+	for (int b = 0; b < c->nbuses; b++) {
+		for (int m = 0; m < c->bus[b].nmsgs; m++)
+			if (!strcmp(c->bus[b].msg[m].name, name))
+				return (int64_t)llround(1e9 / c->bus[b].msg[m].rate_hz);
+		for (int k = 0; k < c->bus[b].npackets; k++)
+			if (!strcmp(c->bus[b].packet[k].p.message, name))
+				return msg_period_ns(c, c->bus[b].packet[k].p.part[0]);
 	}
 	return 0;
 }
@@ -363,11 +746,11 @@ static int parse_joints(cdd_yaml *y, yaml_node_t *n, cdd_config *c)
 		if (parse_checks(y, j, path, CD_DEV_JOINT, age, c, &jc->chk))
 			return -EINVAL;
 		/* The sender's period, for the position/velocity check: the rate of
-		 * the position's message on its bus. */
-		for (int b = 0; b < c->nbuses; b++)
-			for (int m = 0; m < c->bus[b].nmsgs; m++)
-				if (!strcmp(c->bus[b].msg[m].name, jc->pos.message))
-					jc->chk.pv_period_ns = (int64_t)llround(1e9 / c->bus[b].msg[m].rate_hz);
+		 * the position's message on its bus. It is also the window in
+		 * which a sample's parts arrive when its signals come in several
+		 * messages. */
+		jc->chk.pv_period_ns = msg_period_ns(c, jc->pos.message);
+		jc->window_ns = jc->chk.pv_period_ns;
 		if (jc->chk.accel_limit > 0 && jc->chk.pv_period_ns == 0)
 			cdd_config_warn(c, "%s.accel_limit: off: it needs the rate of message %s (buses[].messages), "
 					"which no bus gives", path, jc->pos.message);
@@ -473,6 +856,9 @@ static int parse_fts(cdd_yaml *y, yaml_node_t *n, cdd_config *c)
 			}
 		if (parse_checks(y, f, path, CD_DEV_FT, age, c, &fc->chk))
 			return -EINVAL;
+		/* Gauges in several messages: the parts of a sample arrive within
+		 * the sender's period. */
+		fc->window_ns = msg_period_ns(c, fc->gauge[0].message);
 		warn_age(c, path, age);
 	}
 	return 0;
@@ -612,9 +998,17 @@ static int opt_str(cdd_yaml *y, yaml_node_t *sec, const char *sname, const char 
 static int parse_rt(cdd_yaml *y, yaml_node_t *n, cdd_config *c)
 {
 	static const char *const keys[] = { "priority", "cpu", "require", "lock_memory",
-		"prefault_stack_kb", "ring_capacity", "max_frames_per_tick", NULL };
+		"prefault_stack_kb", "ring_capacity", "max_frames_per_tick", "timebase", NULL };
+	static const char *const bases[] = { "loop", "samples", NULL };
 	if (cdd_yaml_check_keys(y, n, "rt", keys))
 		return -EINVAL;
+	yaml_node_t *tb = cdd_yaml_get(y, n, "timebase");
+	if (tb) {
+		int b;
+		if (cdd_yaml_enum(y, tb, "rt.timebase", bases, &b))
+			return -EINVAL;
+		c->rt.step_on_samples = b == 1;
+	}
 	if (opt_int(y, n, "rt", "priority", 0, 99, &c->rt.priority) ||
 	    opt_int(y, n, "rt", "cpu", -1, 1023, &c->rt.cpu) ||
 	    opt_bool(y, n, "rt", "require", &c->rt.require) ||
@@ -853,6 +1247,55 @@ static int parse_ft_bias(cdd_yaml *y, yaml_node_t *n, cdd_config *c)
 	return 0;
 }
 
+static bool device_named(const cdd_config *c, const char *name)
+{
+	for (int i = 0; i < c->njoints; i++)
+		if (!strcmp(c->joint[i].name, name))
+			return true;
+	for (int i = 0; i < c->nft; i++)
+		if (!strcmp(c->ft[i].name, name))
+			return true;
+	for (int i = 0; i < c->ntorque; i++)
+		if (!strcmp(c->torque[i].name, name))
+			return true;
+	return false;
+}
+
+/* Frames sent for a device and CANopen nodes name configured devices; a
+ * packet's window is its first part's period. */
+static int check_device_refs(cdd_yaml *y, yaml_node_t *root, cdd_config *c)
+{
+	yaml_node_t *buses = cdd_yaml_get(y, root, "buses");
+	for (int b = 0; b < c->nbuses; b++) {
+		cdd_bus_cfg *bc = &c->bus[b];
+		yaml_node_t *bn = cdd_yaml_seq_item(y, buses, b);
+		char p[128];
+		for (int k = 0; k < bc->ntx; k++)
+			if (bc->tx[k].device[0] && !device_named(c, bc->tx[k].device)) {
+				snprintf(p, sizeof p, "buses[%d].transmit[%d].device", b, k);
+				if (bc->tx[k].origin == CDD_TXO_NMT)
+					snprintf(p, sizeof p, "buses[%d].canopen.nodes", b);
+				return cdd_yaml_error(y, bn, p, "expected a device of devices:, got '%s'", bc->tx[k].device);
+			}
+		for (int k = 0; k < bc->canopen.nnodes; k++)
+			if (!device_named(c, bc->canopen.node[k].device)) {
+				snprintf(p, sizeof p, "buses[%d].canopen.nodes[%d].device", b, k);
+				return cdd_yaml_error(y, bn, p, "expected a device of devices:, got '%s'",
+						      bc->canopen.node[k].device);
+			}
+		for (int k = 0; k < bc->npackets; k++) {
+			cd_packet_cfg *pk = &bc->packet[k].p;
+			pk->window_ns = msg_period_ns(c, pk->part[0]);
+			if (pk->window_ns == 0) {
+				snprintf(p, sizeof p, "buses[%d].packets[%d].parts[0]", b, k);
+				return cdd_yaml_error(y, bn, p, "expected a message of buses[%d].messages (its rate is the packet's), got '%s'",
+						      b, pk->part[0]);
+			}
+		}
+	}
+	return 0;
+}
+
 int cdd_config_load(const char *path, cdd_config *c, char *err, size_t errlen)
 {
 	static const char *const top[] = { "model", "observer", "contact", "payloads", "dbc", "buses",
@@ -914,6 +1357,8 @@ int cdd_config_load(const char *path, cdd_config *c, char *err, size_t errlen)
 	if ((v = cdd_yaml_get(&y, root, "commands")) && parse_commands(&y, v, c))
 		goto out;
 	if ((v = cdd_yaml_get(&y, root, "ft_bias")) && parse_ft_bias(&y, v, c))
+		goto out;
+	if (check_device_refs(&y, root, c))
 		goto out;
 	if (c->ft_bias.mode == CDD_BIAS_CONFIG)
 		for (int i = 0; i < c->nft; i++)

@@ -35,13 +35,66 @@
 #define CDD_CEILING_FORCE_N   150.0
 #define CDD_CEILING_MOMENT_NM 50.0
 
-/* Per bus: the messages it carries and their rates (kernel filters, bus load). */
-#define CDD_BUS_MAX_MSGS CD_BUS_MAX_IDS
+/* Per bus: the messages it carries and their rates (kernel filters, bus load),
+ * with how each is received (drivers/devices.h, cd_msg_opts). */
+#define CDD_BUS_MAX_MSGS 48
 typedef struct {
 	char name[CD_DBC_NAME_MAX];
 	double rate_hz;
+	uint32_t id_mask;       /* 0: exact id */
+	int min_len;            /* 0: the DBC length only */
+	bool on_sync;           /* sampled at the bus's SYNC */
 	int line;
 } cdd_msg_cfg;
+
+/* A frame contactd sends (docs/devices.md, "Transmitting"): when, to whom. */
+#define CDD_BUS_MAX_TX 32
+enum {
+	CDD_TX_START = 1u << 0,   /* once the bus is open at start-up */
+	CDD_TX_REOPEN = 1u << 1,  /* after the bus reopened */
+	CDD_TX_BOOT = 1u << 2,    /* after `device` (a CANopen node) sent a boot-up */
+	CDD_TX_SILENCE = 1u << 3, /* when `device` falls silent, and every retry_ms while it is */
+};
+typedef enum { CDD_TXO_CONFIG = 0, CDD_TXO_NMT = 1, CDD_TXO_SYNC = 2 } cdd_tx_origin;
+typedef struct {
+	char name[40];
+	uint32_t id;
+	bool ext, rtr;
+	uint8_t len;            /* data bytes (RTR: the length requested) */
+	uint8_t data[8];
+	uint32_t on;            /* CDD_TX_* events */
+	char device[CD_NAME_MAX]; /* boot, silence: whose ("" none) */
+	double retry_ms;        /* silence: again this often while silent (0: once) */
+	int every_ticks;        /* periodic every N ticks (0: no) */
+	double rate_hz;         /* periodic at a rate (0: no) */
+	uint8_t origin;         /* cdd_tx_origin: written in transmit:, or made from canopen: */
+	int line;
+} cdd_tx_cfg;
+
+/* CANopen on a bus: contactd as the nodes' NMT master and SYNC producer, or
+ * only listening to a network another master runs. */
+#define CDD_BUS_MAX_NODES 32
+typedef struct {
+	bool enabled;
+	bool master;            /* role: master | passive */
+	uint32_t sync_id;       /* SYNC COB-ID (0x080) */
+	int sync_every_ticks;   /* master: a SYNC every N loop ticks */
+	double nmt_retry_ms;    /* master: NMT start again this often while a node is silent */
+	int nnodes;
+	struct {
+		int id;             /* 1..127 */
+		char device[CD_NAME_MAX];
+		double heartbeat_ms; /* its producer heartbeat time (0: not monitored) */
+		int line;
+	} node[CDD_BUS_MAX_NODES];
+	int line;
+} cdd_canopen_cfg;
+
+#define CDD_BUS_MAX_PACKETS 8
+typedef struct {
+	cd_packet_cfg p;        /* drivers' form (window from the first part's rate) */
+	int line;
+} cdd_packet_cfg;
 
 typedef struct {
 	char name[32];              /* the name devices refer to */
@@ -52,6 +105,11 @@ typedef struct {
 	bool force_load;            /* start even when the bus load is above 100 % */
 	int nmsgs;
 	cdd_msg_cfg msg[CDD_BUS_MAX_MSGS];
+	int ntx;
+	cdd_tx_cfg tx[CDD_BUS_MAX_TX];
+	int npackets;
+	cdd_packet_cfg packet[CDD_BUS_MAX_PACKETS];
+	cdd_canopen_cfg canopen;
 	int line;
 } cdd_bus_cfg;
 
@@ -84,6 +142,8 @@ typedef struct {
 		int prefault_stack_kb;  /* stack touched before the loop starts */
 		int ring_capacity;      /* records between the loop and the LCM thread (2^k) */
 		int max_frames_per_tick;/* drain bound per bus per tick */
+		bool step_on_samples;   /* timebase: samples: the observer steps on each new set of
+		                           joint samples, dt their sampling interval (else every tick) */
 	} rt;
 	struct {
 		char url[CDD_URL_MAX];

@@ -57,6 +57,9 @@ int cdd_problem_of_dev(int p)
 	case 2: return CDD_PROB_SATURATED;
 	case 3: return CDD_PROB_STUCK;
 	case 4: return CDD_PROB_PV;
+	case 5: return CDD_PROB_EMCY;
+	case 6: return CDD_PROB_NMT;
+	case 7: return CDD_PROB_HEARTBEAT;
 	default: return CDD_PROB_FAULT_BITS;
 	}
 }
@@ -73,6 +76,15 @@ void cdd_problem_text(int problem, uint32_t bits, char *buf, size_t len)
 	case CDD_PROB_STUCK: snprintf(buf, len, "stuck"); break;
 	case CDD_PROB_PV: snprintf(buf, len, "position/velocity disagree"); break;
 	case CDD_PROB_SETTLING: snprintf(buf, len, "settling"); break;
+	case CDD_PROB_EMCY:
+		snprintf(buf, len, "EMCY 0x%04x (error register 0x%02x)", (unsigned)(bits >> 8) & 0xFFFF,
+			 (unsigned)bits & 0xFF);
+		break;
+	case CDD_PROB_NMT:
+		snprintf(buf, len, "not operational (NMT state %s)",
+			 bits == 0 ? "boot-up" : bits == 4 ? "stopped" : bits == 127 ? "pre-operational" : "unknown");
+		break;
+	case CDD_PROB_HEARTBEAT: snprintf(buf, len, "heartbeat lost"); break;
 	default: snprintf(buf, len, "problem %d", problem); break;
 	}
 }

@@ -63,6 +63,9 @@ typedef enum {
 	CDD_PROB_STUCK,
 	CDD_PROB_PV,                  /* joint position and velocity disagree */
 	CDD_PROB_SETTLING,            /* fresh again, not yet valid (sensor_settle_ms) */
+	CDD_PROB_EMCY,                /* drivers: CD_DEV_EMCY (code << 8 | register in detail) */
+	CDD_PROB_NMT,                 /* drivers: CD_DEV_NOT_OPERATIONAL (NMT state in detail) */
+	CDD_PROB_HEARTBEAT,           /* drivers: CD_DEV_HEARTBEAT */
 } cdd_problem;
 
 /* cdd_problem of a drivers CD_DEV_* code. */

@@ -34,6 +34,86 @@ static int fail(char *err, size_t errlen, int rc, const char *fmt, ...)
 	return rc;
 }
 
+/* ":LINE: devices" of the device an error of the devices names first
+ * ("NAME: ..."), else ": devices". */
+static const char *device_line(const cdd_config *cfg, const char *derr)
+{
+	static char buf[32];
+	size_t l = strcspn(derr, ":");
+	int line = 0;
+	for (int i = 0; i < cfg->njoints && !line; i++)
+		if (strlen(cfg->joint[i].name) == l && !strncmp(cfg->joint[i].name, derr, l))
+			line = cfg->joint_line[i];
+	for (int i = 0; i < cfg->nft && !line; i++)
+		if (strlen(cfg->ft[i].name) == l && !strncmp(cfg->ft[i].name, derr, l))
+			line = cfg->ft_line[i];
+	for (int i = 0; i < cfg->ntorque && !line; i++)
+		if (strlen(cfg->torque[i].name) == l && !strncmp(cfg->torque[i].name, derr, l))
+			line = cfg->torque_line[i];
+	if (line)
+		snprintf(buf, sizeof buf, ":%d: devices", line);
+	else
+		snprintf(buf, sizeof buf, ": devices");
+	return buf;
+}
+
+/* The devices with how their buses deliver them: receive options per
+ * message, packets, CANopen nodes (bus by bus, in configuration order: the
+ * transmit phase finds a device's node by that order), SYNC ids. */
+static int build_devset(cdd_loop *L, const cdd_config *cfg, char *derr, size_t dlen)
+{
+	cd_devset_config dc;
+	cd_devset_config_init(&dc);
+	dc.joint = cfg->joint;
+	dc.n_joint = (unsigned)cfg->njoints;
+	dc.ft = cfg->ft;
+	dc.n_ft = (unsigned)cfg->nft;
+	dc.torque = cfg->torque;
+	dc.n_torque = (unsigned)cfg->ntorque;
+	cd_msg_opts *mo = calloc((size_t)cfg->nbuses * CDD_BUS_MAX_MSGS + 1, sizeof *mo);
+	cd_packet_cfg *pk = calloc((size_t)cfg->nbuses * CDD_BUS_MAX_PACKETS + 1, sizeof *pk);
+	cd_node_cfg *nd = calloc((size_t)cfg->nbuses * CDD_BUS_MAX_NODES + 1, sizeof *nd);
+	int rc = -ENOMEM;
+	if (!mo || !pk || !nd)
+		goto out;
+	for (int b = 0; b < cfg->nbuses; b++) {
+		const cdd_bus_cfg *bc = &cfg->bus[b];
+		for (int m = 0; m < bc->nmsgs; m++) {
+			const cdd_msg_cfg *c = &bc->msg[m];
+			if (!c->id_mask && !c->min_len && !c->on_sync)
+				continue;
+			cd_msg_opts *o = &mo[dc.n_msg++];
+			snprintf(o->message, sizeof o->message, "%s", c->name);
+			o->bus = (uint8_t)b;
+			o->id_mask = c->id_mask;
+			o->min_len = (uint8_t)c->min_len;
+			o->on_sync = c->on_sync;
+			o->window_ns = (int64_t)llround(1e9 / c->rate_hz);
+		}
+		for (int k = 0; k < bc->npackets; k++)
+			pk[dc.n_packet++] = bc->packet[k].p;
+		if (bc->canopen.enabled) {
+			dc.sync_id[b] = bc->canopen.sync_id;
+			for (int k = 0; k < bc->canopen.nnodes; k++) {
+				cd_node_cfg *n = &nd[dc.n_node++];
+				n->bus = (uint8_t)b;
+				n->node = (uint8_t)bc->canopen.node[k].id;
+				snprintf(n->device, sizeof n->device, "%s", bc->canopen.node[k].device);
+				n->heartbeat_ns = (int64_t)llround(bc->canopen.node[k].heartbeat_ms * 1e6);
+			}
+		}
+	}
+	dc.msg = mo;
+	dc.packet = pk;
+	dc.node = nd;
+	rc = cd_devset_init(&L->ds, &L->dbc, &dc, derr, dlen);
+out:
+	free(mo);
+	free(pk);
+	free(nd);
+	return rc;
+}
+
 int cdd_loop_init(cdd_loop *L, const cdd_config *cfg, const cd_model *model, bool live,
 		  char *err, size_t errlen)
 {
@@ -66,14 +146,9 @@ int cdd_loop_init(cdd_loop *L, const cdd_config *cfg, const cd_model *model, boo
 				goto fail_dbc;
 			}
 
-	const cd_devset_config dc = {
-		.joint = cfg->joint, .n_joint = (unsigned)cfg->njoints,
-		.ft = cfg->ft, .n_ft = (unsigned)cfg->nft,
-		.torque = cfg->torque, .n_torque = (unsigned)cfg->ntorque,
-	};
-	rc = cd_devset_init(&L->ds, &L->dbc, &dc, derr, sizeof derr);
+	rc = build_devset(L, cfg, derr, sizeof derr);
 	if (rc) {
-		rc = fail(err, errlen, rc, "%s: devices: %s", cfg->path, derr);
+		rc = fail(err, errlen, rc, "%s%s: %s", cfg->path, device_line(cfg, derr), derr);
 		goto fail_dbc;
 	}
 
@@ -185,18 +260,37 @@ int cdd_loop_init(cdd_loop *L, const cdd_config *cfg, const cd_model *model, boo
 		bcfg.error_frames = true;
 		bcfg.bus_index = (uint8_t)b;
 		bcfg.mono_stamps = true;   /* ages on CLOCK_MONOTONIC (loop.h) */
-		bcfg.n_ids = (uint16_t)cfg->bus[b].nmsgs;
-		for (int m = 0; m < cfg->bus[b].nmsgs; m++) {
-			const cd_dbc_message *dm = cd_dbc_find_message(&L->dbc, cfg->bus[b].msg[m].name);
-			bcfg.ids[m] = dm->id;
-			bcfg.ids_ext[m] = dm->ext;
-			if (dm->fd && !cfg->bus[b].fd) {
+		const cdd_bus_cfg *bc = &cfg->bus[b];
+		int nid = bc->nmsgs + 2 * bc->canopen.nnodes + (bc->canopen.enabled && !bc->canopen.master);
+		if (nid > CD_BUS_MAX_IDS) {
+			rc = fail(err, errlen, -EINVAL,
+				  "%s:%d: key 'buses[%d]': expected at most %d identifiers to receive (messages, and "
+				  "per CANopen node its heartbeat and EMCY), got %d",
+				  cfg->path, bc->line, b, CD_BUS_MAX_IDS, nid);
+			goto fail_tare;
+		}
+		bcfg.n_ids = 0;
+		for (int m = 0; m < bc->nmsgs; m++) {
+			const cd_dbc_message *dm = cd_dbc_find_message(&L->dbc, bc->msg[m].name);
+			bcfg.ids[bcfg.n_ids] = dm->id;
+			bcfg.ids_ext[bcfg.n_ids] = dm->ext;
+			bcfg.id_masks[bcfg.n_ids++] = bc->msg[m].id_mask;
+			if (dm->fd && !bc->fd) {
 				rc = fail(err, errlen, -EINVAL,
 					  "%s:%d: key 'buses[%d].fd': expected true for CAN FD message '%s', got false",
-					  cfg->path, cfg->bus[b].line, b, dm->name);
+					  cfg->path, bc->line, b, dm->name);
 				goto fail_tare;
 			}
 		}
+		/* CANopen: each node's boot-up/heartbeat and EMCY; a passive
+		 * listener takes the master's SYNC (a master's own is not
+		 * received). */
+		for (int k = 0; k < bc->canopen.nnodes; k++) {
+			bcfg.ids[bcfg.n_ids++] = 0x700u + (uint32_t)bc->canopen.node[k].id;
+			bcfg.ids[bcfg.n_ids++] = 0x080u + (uint32_t)bc->canopen.node[k].id;
+		}
+		if (bc->canopen.enabled && !bc->canopen.master)
+			bcfg.ids[bcfg.n_ids++] = bc->canopen.sync_id;
 		bcfg.rcvbuf_bytes = 1 << 20;
 		if ((rc = cd_bus_init(&L->bus[b], &bcfg))) {
 			fail(err, errlen, rc, "%s:%d: bus '%s': invalid bus settings", cfg->path,
@@ -205,12 +299,17 @@ int cdd_loop_init(cdd_loop *L, const cdd_config *cfg, const cd_model *model, boo
 		}
 		L->bc[b].state = live ? (int8_t)CD_BUS_CLOSED : -1;
 	}
+	if ((rc = cdd_tx_init(&L->tx, cfg, &L->dbc, L->ds, L->rate_hz, err, errlen)))
+		goto fail_buses;
 	cdd_hist_reset(&L->wake_hist);
 	cdd_hist_reset(&L->compute_hist);
 	atomic_init(&L->tick_pub, 0);
 	atomic_init(&L->stop, 0);
 	return 0;
 
+fail_buses:
+	for (int b = 0; b < L->nbuses; b++)
+		cd_bus_close(&L->bus[b]);
 fail_tare:
 	cdd_ring_free(&L->ev);
 	cdd_ring_free(&L->tare);
@@ -260,12 +359,18 @@ int cdd_loop_busload(cdd_loop *L, char *report, size_t replen, char *err, size_t
 	if (replen)
 		report[0] = 0;
 	for (int b = 0; b < c->nbuses; b++) {
-		cd_busload_msg msgs[CDD_BUS_MAX_MSGS];
+		cd_busload_msg msgs[CDD_BUS_MAX_MSGS + CDD_BUS_MAX_TX];
+		int nm = 0;
 		for (int m = 0; m < c->bus[b].nmsgs; m++)
 			cd_busload_from_dbc(cd_dbc_find_message(&L->dbc, c->bus[b].msg[m].name),
-					    c->bus[b].msg[m].rate_hz, &msgs[m]);
-		double load = cd_busload(msgs, (size_t)c->bus[b].nmsgs, c->bus[b].bitrate,
-					 c->bus[b].data_bitrate);
+					    c->bus[b].msg[m].rate_hz, &msgs[nm++]);
+		/* What contactd sends takes bus time too. */
+		for (int k = 0; k < c->bus[b].ntx; k++) {
+			const cdd_tx_cfg *t = &c->bus[b].tx[k];
+			msgs[nm++] = (cd_busload_msg){ .ext = t->ext, .len = t->rtr ? 0 : t->len,
+						       .rate_hz = cdd_tx_rate_hz(t, L->rate_hz) };
+		}
+		double load = cd_busload(msgs, (size_t)nm, c->bus[b].bitrate, c->bus[b].data_bitrate);
 		L->bus_load[b] = load;
 		char line[256];
 		int rc = cd_busload_check(c->bus[b].name, load, c->bus[b].bitrate,
@@ -361,6 +466,9 @@ static void drain(cdd_loop *L, int64_t age_ns)
 			L->bc[b].drops = bus->stats.rx_drops;
 			L->bc[b].errors = bus->stats.err_frames + bus->stats.rx_bad;
 			L->bc[b].state = (int8_t)bus->stats.state;
+			L->bc[b].tx_frames = bus->stats.tx_frames;
+			L->bc[b].tx_unsent = bus->stats.tx_unsent;
+			L->bc[b].tx_full = bus->stats.tx_enobufs;
 		}
 		return;
 	}
@@ -798,6 +906,20 @@ static void tare_step(cdd_loop *L)
 	L->tare_sensor = -1;
 }
 
+/* The sampling instant of the joint data in the input: the oldest of
+ * every joint's newest sample (with a SYNC time base, their SYNC). */
+static int64_t joint_sample_time(const cdd_loop *L)
+{
+	int64_t t = INT64_MAX;
+	for (int j = 0; j < L->njoints; j++) {
+		cd_joint_sample js;
+		cd_devset_joint(L->ds, (unsigned)L->joint_dev[j], &js);
+		if (js.q.t_ns < t)
+			t = js.q.t_ns;
+	}
+	return t == INT64_MAX ? 0 : t;
+}
+
 void cdd_loop_tick(cdd_loop *L, int64_t t_ns, int64_t age_ns)
 {
 	cdd_record *rec = cdd_ring_reserve(&L->ring);
@@ -817,6 +939,9 @@ void cdd_loop_tick(cdd_loop *L, int64_t t_ns, int64_t age_ns)
 	if (L->live)
 		age_ns = mono_now();
 	cd_devset_update(L->ds, age_ns);
+	/* Transmit phase: what the configuration sends (starts, polls, SYNC). */
+	if (L->live)
+		cdd_tx_phase(&L->tx, L->bus, L->nbuses, L->ds, L->tick, age_ns);
 
 	cdd_health_in hin;
 	memset(&hin, 0, sizeof hin);
@@ -866,10 +991,26 @@ void cdd_loop_tick(cdd_loop *L, int64_t t_ns, int64_t age_ns)
 		L->resets++;
 	}
 	rec->stepped = 0;
+	rec->held = 0;
 	rec->dt = 0;
-	if (ho.run_observer) {
+	/* timebase samples: the joints' sampling instant times the step (the
+	 * SYNC where there is one); a tick without a new joint sample keeps
+	 * the last step's output. */
+	int64_t sample_t = 0;
+	if (L->cfg->rt.step_on_samples)
+		sample_t = joint_sample_time(L);
+	bool hold = L->cfg->rt.step_on_samples && L->stepped_before && ho.run_observer && !ho.reset_observer &&
+		    sample_t <= L->last_step_sample;
+	if (hold) {
+		memcpy(out, &L->out_held, sizeof *out);
+		rec->stepped = 1;
+		rec->held = 1;
+		L->held_ticks++;
+	} else if (ho.run_observer) {
 		double dt = L->stepped_before ? (double)(age_ns - L->last_step_mono) * 1e-9
 					      : L->period_ns * 1e-9;
+		if (L->cfg->rt.step_on_samples && L->stepped_before)
+			dt = (double)(sample_t - L->last_step_sample) * 1e-9;
 		if (!(dt > 0))
 			dt = L->period_ns * 1e-9;
 		L->in.dt = dt;
@@ -877,8 +1018,11 @@ void cdd_loop_tick(cdd_loop *L, int64_t t_ns, int64_t age_ns)
 		if (rc == 0) {
 			L->stepped_before = true;
 			L->last_step_mono = age_ns;
+			L->last_step_sample = sample_t;
 			rec->stepped = 1;
 			rec->dt = dt;
+			if (L->cfg->rt.step_on_samples)
+				memcpy(&L->out_held, out, sizeof *out);
 		} else {
 			L->step_errors++;
 			cdd_health_out hf;
@@ -957,12 +1101,16 @@ void cdd_loop_tick(cdd_loop *L, int64_t t_ns, int64_t age_ns)
 		cd_devset_dev_stats(L->ds, CD_DEV_JOINT, (unsigned)L->joint_dev[j], &st);
 		rec->joint_gaps[j] = st.seq_gaps;
 		rec->joint_repeats[j] = st.seq_repeats;
+		rec->joint_torn[j] = st.torn;
+		rec->joint_boots[j] = st.boots;
 	}
 	for (int s = 0; s < L->nsensors; s++) {
 		cd_dev_stats st;
 		cd_devset_dev_stats(L->ds, L->sensor_kind[s], (unsigned)L->sensor_dev[s], &st);
 		rec->sensor_gaps[s] = st.seq_gaps;
 		rec->sensor_repeats[s] = st.seq_repeats;
+		rec->sensor_torn[s] = st.torn;
+		rec->sensor_boots[s] = st.boots;
 	}
 	uint64_t fut = L->future_ages, steps = 0;
 	for (int b = 0; b < L->nbuses; b++) {
@@ -982,6 +1130,7 @@ void cdd_loop_tick(cdd_loop *L, int64_t t_ns, int64_t age_ns)
 	rec->observer_resets = L->resets;
 	rec->step_errors = L->step_errors;
 	rec->unmapped_frames = L->unmapped;
+	rec->held_ticks = L->held_ticks;
 	memcpy(rec->bus, L->bc, sizeof rec->bus);
 	apply_commands(L);
 	tare_step(L);

@@ -31,6 +31,7 @@
 #include "daemon/health.h"
 #include "daemon/hist.h"
 #include "daemon/ring.h"
+#include "daemon/transmit.h"
 #include "drivers/can_bus.h"
 #include "drivers/candump.h"
 #include "drivers/dbc.h"
@@ -42,6 +43,9 @@ typedef struct {
 	uint64_t drops;         /* kernel queue overflows */
 	uint64_t errors;        /* error frames + read errors */
 	uint64_t bad;           /* frames the devices refused (length, kind) */
+	uint64_t tx_frames;     /* frames sent (the transmit phase) */
+	uint64_t tx_unsent;     /* frames that could not be sent, any reason */
+	uint64_t tx_full;       /* ... of which because the queue was full */
 	int8_t state;           /* cd_bus_state, or -1 offline */
 } cdd_bus_counters;
 
@@ -67,6 +71,10 @@ typedef struct {
 	uint32_t sensor_bits[CD_MAX_SENSORS];
 	uint64_t joint_gaps[CD_MAX_JOINTS], joint_repeats[CD_MAX_JOINTS];   /* counter */
 	uint64_t sensor_gaps[CD_MAX_SENSORS], sensor_repeats[CD_MAX_SENSORS];
+	uint64_t joint_torn[CD_MAX_JOINTS], sensor_torn[CD_MAX_SENSORS];   /* samples dropped incomplete */
+	uint64_t joint_boots[CD_MAX_JOINTS], sensor_boots[CD_MAX_SENSORS]; /* CANopen boot-ups */
+	uint8_t held;             /* timebase samples: no new joint sample; the last step's output */
+	uint64_t held_ticks;      /* ... such ticks so far */
 	uint64_t future_stamps, clock_steps;
 	uint64_t unknown_frames;  /* frames of ids the DBC does not know (offline: logs) */
 	double thresholds[CD_MAX_SEGMENTS][4];   /* detection levels in force (cd_ws_contact_thresholds) */
@@ -196,6 +204,9 @@ typedef struct cdd_loop {
 	double period_ns;
 	double rate_hz;
 
+	/* Frames sent (the transmit phase). */
+	cdd_tx tx;
+
 	/* Frame sources. */
 	bool live;
 	int nbuses;
@@ -216,9 +227,12 @@ typedef struct cdd_loop {
 	const cd_output *out;              /* the output of the tick last run (in its record, or
 	                                      out_scratch): valid until the next tick */
 	cd_output out_scratch;             /* the output when the record ring is full */
+	cd_output out_held;                /* timebase samples: the last step's output, for held ticks */
 	int64_t tick;
 	int64_t t_out;                     /* output-clock time of the tick in progress */
 	int64_t last_step_mono;
+	int64_t last_step_sample;          /* timebase samples: the joint samples' time at the last step */
+	uint64_t held_ticks;               /* timebase samples: ticks without a new joint sample */
 	bool stepped_before;
 	uint64_t overruns, resets, step_errors;
 	cdd_bus_counters bc[CDD_MAX_BUSES];

@@ -552,6 +552,13 @@ int main(int argc, char **argv)
 		memset(&k, 0, sizeof k);
 	}
 	if (check) {
+		/* Every frame contactd will ever send, bus by bus (nothing unless
+		 * configured; docs/safety.md). */
+		for (int b = 0; b < cfg.nbuses; b++) {
+			char tx[4096];
+			cdd_tx_describe(&cfg, b, L.rate_hz, tx, sizeof tx);
+			fputs(tx, stderr);
+		}
 		/* Not the configuration's fault, but the start would refuse it. */
 		if (cdd_lcm_route_check(&cfg, err, sizeof err))
 			fprintf(stderr, "note: on this host the start would be refused: %s\n", err);

@@ -384,6 +384,8 @@ void cdd_pub_status(cdd_pub *P, int64_t t_ns, cdd_status_kind kind)
 	char sp_buf[CD_MAX_SENSORS][48], jp_buf[CD_MAX_JOINTS][48];
 	char *sp[CD_MAX_SENSORS], *jp[CD_MAX_JOINTS], *jn[CD_MAX_JOINTS], *gn[CD_MAX_SEGMENTS];
 	int64_t jg[CD_MAX_JOINTS], jr[CD_MAX_JOINTS];
+	int64_t btx[CDD_MAX_BUSES], bun[CDD_MAX_BUSES], bfull[CDD_MAX_BUSES];
+	int64_t st_torn[CD_MAX_SENSORS], st_boots[CD_MAX_SENSORS], jt_torn[CD_MAX_JOINTS], jt_boots[CD_MAX_JOINTS];
 	double fon[CD_MAX_SEGMENTS], foff[CD_MAX_SEGMENTS], mon[CD_MAX_SEGMENTS], moff[CD_MAX_SEGMENTS];
 	for (int b = 0; b < nb; b++) {
 		bn[b] = (char *)P->cfg->bus[b].name;
@@ -393,6 +395,9 @@ void cdd_pub_status(cdd_pub *P, int64_t t_ns, cdd_status_kind kind)
 		be[b] = (int64_t)r->bus[b].errors;
 		bb[b] = (int64_t)r->bus[b].bad;
 		bl[b] = 100.0 * L->bus_load[b];
+		btx[b] = (int64_t)r->bus[b].tx_frames;
+		bun[b] = (int64_t)r->bus[b].tx_unsent;
+		bfull[b] = (int64_t)r->bus[b].tx_full;
 	}
 	for (int s = 0; s < ns; s++) {
 		sn[s] = (char *)cd_model_sensor_name(P->model, s);
@@ -404,6 +409,8 @@ void cdd_pub_status(cdd_pub *P, int64_t t_ns, cdd_status_kind kind)
 		sp[s] = sp_buf[s];
 		sg[s] = (int64_t)r->sensor_gaps[s];
 		sr[s] = (int64_t)r->sensor_repeats[s];
+		st_torn[s] = (int64_t)r->sensor_torn[s];
+		st_boots[s] = (int64_t)r->sensor_boots[s];
 	}
 	int jstale = 0;
 	for (int j = 0; j < nj; j++) {
@@ -414,6 +421,8 @@ void cdd_pub_status(cdd_pub *P, int64_t t_ns, cdd_status_kind kind)
 		jp[j] = jp_buf[j];
 		jg[j] = (int64_t)r->joint_gaps[j];
 		jr[j] = (int64_t)r->joint_repeats[j];
+		jt_torn[j] = (int64_t)r->joint_torn[j];
+		jt_boots[j] = (int64_t)r->joint_boots[j];
 	}
 	for (int g = 0; g < ng; g++) {
 		gn[g] = (char *)cd_model_segment_name(P->model, g);
@@ -508,6 +517,14 @@ void cdd_pub_status(cdd_pub *P, int64_t t_ns, cdd_status_kind kind)
 	memcpy(m.payload_inertia, pl.inertia, sizeof m.payload_inertia);
 	m.payload_changes = P->have_last ? (int64_t)r->payload_changes : 0;
 	m.payload_tick = P->have_last ? r->payload_tick : -1;
+	m.bus_tx_frames = btx;
+	m.bus_tx_unsent = bun;
+	m.bus_tx_full = bfull;
+	m.sensor_torn = st_torn;
+	m.sensor_boots = st_boots;
+	m.joint_torn = jt_torn;
+	m.joint_boots = jt_boots;
+	m.held_ticks = P->have_last ? (int64_t)r->held_ticks : 0;
 	if (lcm_sink(P))
 		emit(P, P->cfg->lcm.ch_status, ENCODE(P, contactd_status_t, &m), m.utime);
 	if (!json)

@@ -170,16 +170,17 @@ static int try_open(cd_bus *b)
 			goto fail;
 		}
 	}
-	/* Exact-id filters; an empty filter list receives no data frames. */
+	/* Id filters (exact, or under a mask); an empty list receives no data frames. */
 	if (!b->cfg.accept_all) {
 		struct can_filter flt[CD_BUS_MAX_IDS];
 		for (unsigned k = 0; k < b->cfg.n_ids; k++) {
+			uint32_t m = b->cfg.id_masks[k];
 			if (b->cfg.ids_ext[k]) {
-				flt[k].can_id = b->cfg.ids[k] | CAN_EFF_FLAG;
-				flt[k].can_mask = CAN_EFF_MASK | CAN_EFF_FLAG | CAN_RTR_FLAG;
+				flt[k].can_id = (b->cfg.ids[k] & (m ? m : CAN_EFF_MASK)) | CAN_EFF_FLAG;
+				flt[k].can_mask = (m ? m : CAN_EFF_MASK) | CAN_EFF_FLAG | CAN_RTR_FLAG;
 			} else {
-				flt[k].can_id = b->cfg.ids[k];
-				flt[k].can_mask = CAN_SFF_MASK | CAN_EFF_FLAG | CAN_RTR_FLAG;
+				flt[k].can_id = b->cfg.ids[k] & (m ? m : CAN_SFF_MASK);
+				flt[k].can_mask = (m ? m : CAN_SFF_MASK) | CAN_EFF_FLAG | CAN_RTR_FLAG;
 			}
 		}
 		if (setsockopt(s, SOL_CAN_RAW, CAN_RAW_FILTER, b->cfg.n_ids ? flt : NULL,

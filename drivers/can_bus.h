@@ -89,6 +89,7 @@ typedef struct cd_bus_config {
 	uint16_t n_ids;                 /* 0..CD_BUS_MAX_IDS */
 	uint32_t ids[CD_BUS_MAX_IDS];   /* bare ids to receive */
 	bool     ids_ext[CD_BUS_MAX_IDS]; /* ids[k] is a 29-bit id */
+	uint32_t id_masks[CD_BUS_MAX_IDS]; /* 0: ids[k] exactly; else ids matching it under the mask */
 	bool     error_frames;          /* subscribe to all error frames (true in the daemon) */
 	uint8_t  bus_index;             /* copied into cd_frame.bus of received frames */
 	int64_t  backoff_min_ns;        /* first reopen delay; 0 = 10 ms */

@@ -1,4 +1,5 @@
-/* contactd drivers: joint modules, 6-axis F/T sensors, 1-axis torque sensors.
+/* contactd drivers: joint modules, 6-axis F/T sensors, 1-axis torque sensors;
+ * samples spanning frames, packets, CANopen nodes, the SYNC time base.
  * Set-up (cd_devset_init) allocates; the feed/update/read path does not. */
 #include "drivers/devices.h"
 
@@ -24,9 +25,11 @@ typedef struct sigref {
 typedef struct checks {
 	sigref   status; /* msg -1: no status signal */
 	uint32_t fault_mask;
-	uint32_t status_bits; /* fault bits of the last status seen */
+	uint32_t id_mask;     /* fault bits in the frame's identifier */
+	uint32_t status_bits; /* fault bits of the last status seen (signal and id) */
 	bool     sat_now;     /* the newest sample had a saturated value */
 	uint8_t  problem;     /* CD_DEV_* as of the last update */
+	uint32_t problem_bits; /* what the problem carries: fault bits, EMCY code, NMT state */
 } checks;
 
 typedef struct sub {
@@ -35,6 +38,10 @@ typedef struct sub {
 } sub;
 
 typedef struct msgslot {
+	int16_t  packet;  /* the packet this message is a part of, -1 none */
+	uint8_t  min_len; /* shorter frames taken down to this (0: the DBC length only) */
+	bool     on_sync; /* sample time = its bus's SYNC */
+	int64_t  sync_window;
 	int32_t  seq_sig; /* counter signal index within the message, -1 none */
 	uint8_t  seq_bits;
 	bool     have_seq;
@@ -56,6 +63,8 @@ typedef struct dev_head {
 	 * every device in it, whoever named it). */
 	int32_t  seq_msg[CD_FT_MAX_PARTS];
 	unsigned n_seq_msg;
+	int16_t  node;  /* its CANopen node (index into cd_devset.node), -1 none */
+	bool     stale; /* as of the last update */
 } dev_head;
 
 typedef struct joint {
@@ -74,6 +83,13 @@ typedef struct joint {
 	int64_t pv_t;
 	double  pv_period_s;           /* the sender's period (0: use the stamps) */
 	double  pv_decay_dt, pv_decay; /* exp(-dt/pv_tau_s) for the last dt (0: none) */
+	/* A sample whose signals come in several messages: its parts so far. */
+	int64_t  window;   /* 0: signals taken one by one */
+	uint8_t  need;     /* bit k: signal k is configured */
+	uint8_t  pend;     /* bit k: signal k of the sample being assembled */
+	int64_t  pend_t0;
+	cd_value pv[3];
+	bool     pend_sat[3];
 } joint;
 
 typedef struct ft_part {
@@ -92,7 +108,9 @@ typedef struct ft {
 	uint8_t  have; /* bit p: part p received for pending_seq */
 	uint64_t pending_seq;
 	double   pg[6];
-	int64_t  pt;
+	int64_t  pt, pt0;  /* latest and first receive time of the parts */
+	int64_t  window;   /* parts of one sample within this (0: by counters only) */
+	bool     pend_seq_set; /* pending_seq is a part's counter */
 	/* output */
 	cd_ft_sample out;
 	/* tare */
@@ -113,6 +131,37 @@ typedef struct torque {
 	cd_torque_sample out;
 } torque;
 
+/* A packet being reassembled from its parts (cd_packet_cfg). */
+typedef struct packet {
+	int32_t     msg;  /* the packet's DBC message */
+	int32_t     part[CD_PACKET_MAX_PARTS];
+	uint8_t     off[CD_PACKET_MAX_PARTS]; /* byte offset of each part in the packet */
+	unsigned    n_parts;
+	uint8_t     header[CD_PACKET_MAX_HEADER];
+	unsigned    n_header;
+	cd_checksum csum;
+	int64_t     window;
+	unsigned    next; /* the part expected next */
+	int64_t     t0;   /* receive time of its first part */
+	cd_frame    buf;
+} packet;
+
+/* A CANopen node and the device it is. */
+typedef struct node {
+	uint8_t       bus, id;
+	uint8_t       kind;
+	uint16_t      dev;
+	int64_t       hb_period;
+	cd_node_state s;
+} node;
+
+/* A message matched by an identifier mask. */
+typedef struct masked {
+	int32_t  msg;
+	uint32_t mask, want;
+	bool     ext;
+} masked;
+
 struct cd_devset {
 	const cd_dbc   *db;
 	double         *val; /* per DBC signal (global index) */
@@ -120,6 +169,16 @@ struct cd_devset {
 	msgslot        *ms;                /* per DBC message */
 	char           *dev[CD_DEV_KINDS]; /* n[kind] devices of the kind's struct */
 	unsigned        n[CD_DEV_KINDS];
+	packet         *pk;
+	unsigned        n_pk;
+	node           *node;
+	unsigned        n_node;
+	int16_t         node_of[CD_DEVSET_MAX_BUSES][128]; /* bus, node id -> node index, -1 */
+	masked         *mk;
+	unsigned        n_mk;
+	uint32_t        sync_id[CD_DEVSET_MAX_BUSES];
+	int64_t         sync_t[CD_DEVSET_MAX_BUSES];       /* time of the latest SYNC (0: none) */
+	uint32_t        cur_id;                            /* identifier of the frame being fed */
 	cd_devset_stats st;
 };
 
@@ -153,22 +212,68 @@ typedef struct unit_entry {
 	double      f;
 } unit_entry;
 
+/* Units as cantools reads them: a DBC's bytes as cp1252, so "·" is 0xB7,
+ * "°" 0xB0 and "µ" 0xB5; the UTF-8 spellings of those are taken as well (a
+ * file saved as UTF-8 carries them). The first spelling of each is the one
+ * messages list. */
+#define MID_CP "\xB7"    /* · in cp1252 */
+#define MID_U8 "\xC2\xB7" /* · in UTF-8 */
+#define DEG_CP "\xB0"
+#define DEG_U8 "\xC2\xB0"
+#define MU_CP  "\xB5"
+#define MU_U8  "\xC2\xB5"
+#define TWO_PI (2.0 * M_PI)
 static const unit_entry units[] = {
 	{ "rad", CD_Q_ANGLE, 1.0 },
-	{ "deg", CD_Q_ANGLE, M_PI / 180.0 },
 	{ "mrad", CD_Q_ANGLE, 1e-3 },
 	{ "urad", CD_Q_ANGLE, 1e-6 },
+	{ MU_CP "rad", CD_Q_ANGLE, 1e-6 },
+	{ MU_U8 "rad", CD_Q_ANGLE, 1e-6 },
+	{ "deg", CD_Q_ANGLE, M_PI / 180.0 },
+	{ "degree", CD_Q_ANGLE, M_PI / 180.0 },
+	{ "degrees", CD_Q_ANGLE, M_PI / 180.0 },
+	{ DEG_CP, CD_Q_ANGLE, M_PI / 180.0 },
+	{ DEG_U8, CD_Q_ANGLE, M_PI / 180.0 },
+	{ "rev", CD_Q_ANGLE, TWO_PI },
+	{ "turn", CD_Q_ANGLE, TWO_PI },
+	{ "turns", CD_Q_ANGLE, TWO_PI },
 	{ "rad/s", CD_Q_ANG_VEL, 1.0 },
-	{ "deg/s", CD_Q_ANG_VEL, M_PI / 180.0 },
-	{ "rpm", CD_Q_ANG_VEL, 2.0 * M_PI / 60.0 },
 	{ "mrad/s", CD_Q_ANG_VEL, 1e-3 },
+	{ "deg/s", CD_Q_ANG_VEL, M_PI / 180.0 },
+	{ DEG_CP "/s", CD_Q_ANG_VEL, M_PI / 180.0 },
+	{ DEG_U8 "/s", CD_Q_ANG_VEL, M_PI / 180.0 },
+	{ "rev/s", CD_Q_ANG_VEL, TWO_PI },
+	{ "rps", CD_Q_ANG_VEL, TWO_PI },
+	{ "rpm", CD_Q_ANG_VEL, TWO_PI / 60.0 },
+	{ "rev/min", CD_Q_ANG_VEL, TWO_PI / 60.0 },
+	{ "r/min", CD_Q_ANG_VEL, TWO_PI / 60.0 },
+	{ "1/min", CD_Q_ANG_VEL, TWO_PI / 60.0 },
 	{ "Nm", CD_Q_TORQUE, 1.0 },
 	{ "N.m", CD_Q_TORQUE, 1.0 },
 	{ "N*m", CD_Q_TORQUE, 1.0 },
 	{ "N m", CD_Q_TORQUE, 1.0 },
+	{ "N" MID_CP "m", CD_Q_TORQUE, 1.0 },
+	{ "N" MID_U8 "m", CD_Q_TORQUE, 1.0 },
 	{ "mNm", CD_Q_TORQUE, 1e-3 },
+	{ "mN.m", CD_Q_TORQUE, 1e-3 },
+	{ "mN*m", CD_Q_TORQUE, 1e-3 },
+	{ "mN m", CD_Q_TORQUE, 1e-3 },
+	{ "mN" MID_CP "m", CD_Q_TORQUE, 1e-3 },
+	{ "mN" MID_U8 "m", CD_Q_TORQUE, 1e-3 },
+	{ "cNm", CD_Q_TORQUE, 1e-2 },
+	{ "Ncm", CD_Q_TORQUE, 1e-2 },
+	{ "N.cm", CD_Q_TORQUE, 1e-2 },
+	{ "N" MID_CP "cm", CD_Q_TORQUE, 1e-2 },
+	{ "N" MID_U8 "cm", CD_Q_TORQUE, 1e-2 },
+	{ "Nmm", CD_Q_TORQUE, 1e-3 },
+	{ "N.mm", CD_Q_TORQUE, 1e-3 },
+	{ "kNm", CD_Q_TORQUE, 1e3 },
+	{ "kN.m", CD_Q_TORQUE, 1e3 },
+	{ "kN" MID_CP "m", CD_Q_TORQUE, 1e3 },
+	{ "kN" MID_U8 "m", CD_Q_TORQUE, 1e3 },
 	{ "N", CD_Q_FORCE, 1.0 },
 	{ "mN", CD_Q_FORCE, 1e-3 },
+	{ "cN", CD_Q_FORCE, 1e-2 },
 	{ "kN", CD_Q_FORCE, 1e3 },
 };
 
@@ -182,14 +287,32 @@ double cd_unit_si(const char *unit, cd_quantity quantity)
 	return 0.0;
 }
 
-/* The units a quantity accepts, for an error message, into buf. */
-static const char *quantity_units(cd_quantity q, char *buf, size_t size)
+/* Messages list the ASCII and cp1252 spellings; the UTF-8 ones are the
+ * same units again. */
+static bool utf8_spelling(const char *u)
+{
+	for (; *u; u++)
+		if ((unsigned char)*u == 0xC2)
+			return true;
+	return false;
+}
+
+const char *cd_unit_list(cd_quantity q, char *buf, size_t size)
 {
 	size_t o = 0;
-	buf[0] = '\0';
+	if (size)
+		buf[0] = '\0';
+	if (q == CD_Q_GAUGE) {
+		snprintf(buf, size, "any (used as decoded)");
+		return buf;
+	}
 	for (size_t k = 0; k < sizeof units / sizeof units[0] && o < size; k++)
-		if (units[k].q == q)
-			o += (size_t)snprintf(buf + o, size - o, "%s%s", o ? ", " : "", units[k].u);
+		if (units[k].q == q && !utf8_spelling(units[k].u)) {
+			int n = snprintf(buf + o, size - o, "%s%s", o ? ", " : "", units[k].u);
+			if (n < 0)
+				break;
+			o += (size_t)n;
+		}
 	return buf;
 }
 
@@ -241,10 +364,14 @@ static int resolve(cd_devset *ds, const cd_sig_cfg *c, int q, bool need_age, con
 	} else {
 		r->si = cd_unit_si(s->unit, (cd_quantity)q);
 		if (r->si == 0.0) {
-			char list[96];
-			return cfgerr(err, errsz, "%s: %s: signal '%s' has unit '%s', expected one of: %s",
-			              dev, field, c->signal, s->unit,
-			              quantity_units((cd_quantity)q, list, sizeof list));
+			static const char *const what[] = { "an angle", "an angular velocity", "a torque",
+				                            "a force", "a gauge" };
+			char list[400];
+			return cfgerr(err, errsz,
+			              "%s: %s: %s:%u: signal '%s' of message '%s' has unit '%s', which is not "
+			              "%s contactd converts; expected one of: %s",
+			              dev, field, ds->db->source, s->line, c->signal, c->message, s->unit,
+			              what[q], cd_unit_list((cd_quantity)q, list, sizeof list));
 		}
 	}
 	if (need_age && c->max_age_ns <= 0)
@@ -324,6 +451,7 @@ static int set_checks(cd_devset *ds, const cd_dev_checks *k, cd_dev_kind kind, u
 	int       rc;
 	d->ck.status.msg = -1;
 	d->ck.fault_mask = k->fault_mask;
+	d->ck.id_mask = k->id_fault_mask;
 	if (k->status.message[0] == '\0') {
 		if (k->fault_mask)
 			return cfgerr(err, errsz, "%s: fault bits given without a status signal", d->name);
@@ -480,6 +608,22 @@ static int joint_init(cd_devset *ds, dev_head *d, const void *cfg, unsigned i, c
 	J->pv_tau_s = (double)c->chk.pv_window_ns * 1e-9;
 	J->pv_period_s = (double)c->chk.pv_period_ns * 1e-9;
 	J->stale = 7;
+	J->need = 0;
+	bool several = false;
+	for (int k = 0; k < 3; k++)
+		if (J->r[k].msg >= 0) {
+			J->need |= (uint8_t)(1u << k);
+			several = several || J->r[k].msg != J->r[0].msg;
+		}
+	if (c->window_ns < 0)
+		return cfgerr(err, errsz, "%s: sample window must be >= 0", c->name);
+	/* Signals in one message arrive together: nothing to assemble. */
+	J->window = several ? c->window_ns : 0;
+	if (several && c->window_ns == 0)
+		return cfgerr(err, errsz,
+		              "%s: its signals come in several messages, so a sample window is needed "
+		              "(the rate of message %s on its bus)",
+		              c->name, ds->db->messages[J->r[0].msg].name);
 	return 0;
 }
 
@@ -537,13 +681,23 @@ static int ft_init(cd_devset *ds, dev_head *d, const void *cfg, unsigned i, char
 		if ((rc = set_counter(ds, &sq, c->name, err, errsz)))
 			return rc;
 	}
+	/* Several messages: the parts of one sample are those of one counter
+	 * value where every part has a counter, else those within one sample
+	 * period of the first. */
+	bool all_seq = true;
 	for (unsigned p = 0; p < F->n_parts; p++) {
-		if (F->n_parts > 1 && !has_seq[p])
-			return cfgerr(err, errsz,
-			              "%s: gauges span %u messages, so message '%s' needs a seq counter",
-			              c->name, F->n_parts, ds->db->messages[F->part[p].msg].name);
-		d->seq_msg[d->n_seq_msg++] = F->part[p].msg;
+		all_seq = all_seq && has_seq[p];
+		if (has_seq[p])
+			d->seq_msg[d->n_seq_msg++] = F->part[p].msg;
 	}
+	if (c->window_ns < 0)
+		return cfgerr(err, errsz, "%s: sample window must be >= 0", c->name);
+	F->window = F->n_parts > 1 ? c->window_ns : 0;
+	if (F->n_parts > 1 && !all_seq && c->window_ns == 0)
+		return cfgerr(err, errsz,
+		              "%s: gauges span %u messages without a counter in each, so a sample window "
+		              "is needed (the rate of message %s on its bus)",
+		              c->name, F->n_parts, ds->db->messages[F->part[0].msg].name);
 	for (int k = 0; k < 6; k++) {
 		snprintf(field, sizeof field, "gauge[%d]", k);
 		if ((rc = set_saturation(ds, &F->g[k], &c->chk, c->name, field, err, errsz)))
@@ -609,6 +763,159 @@ const char *cd_dev_kind_name(cd_dev_kind kind)
 	return (unsigned)kind < CD_DEV_KINDS ? kinds[kind].name : "?";
 }
 
+void cd_devset_config_init(cd_devset_config *cfg)
+{
+	memset(cfg, 0, sizeof *cfg);
+}
+
+static int32_t msg_index(const cd_devset *ds, const char *name)
+{
+	const cd_dbc_message *m = cd_dbc_find_message(ds->db, name);
+	return m ? (int32_t)(m - ds->db->messages) : -1;
+}
+
+/* Receive options per message: masks, shorter frames, the SYNC time base. */
+static int setup_messages(cd_devset *ds, const cd_devset_config *cfg, char *err, size_t errsz)
+{
+	unsigned nmask = 0;
+	for (unsigned k = 0; k < cfg->n_msg; k++)
+		nmask += cfg->msg[k].id_mask != 0;
+	if (nmask && !(ds->mk = calloc(nmask, sizeof *ds->mk)))
+		return -ENOMEM;
+	for (unsigned k = 0; k < cfg->n_msg; k++) {
+		const cd_msg_opts *o = &cfg->msg[k];
+		int32_t            mi = msg_index(ds, o->message);
+		if (mi < 0)
+			return cfgerr(err, errsz, "message '%s' not in %s", o->message, ds->db->source);
+		const cd_dbc_message *m = &ds->db->messages[mi];
+		msgslot              *sl = &ds->ms[mi];
+		if (o->bus >= CD_DEVSET_MAX_BUSES)
+			return cfgerr(err, errsz, "message '%s': bus %u beyond %d", o->message, o->bus,
+			              CD_DEVSET_MAX_BUSES - 1);
+		if (o->min_len > m->len)
+			return cfgerr(err, errsz, "message '%s': shortest length %u above its DBC length %u",
+			              o->message, o->min_len, m->len);
+		sl->min_len = o->min_len < m->len ? o->min_len : 0;
+		if (o->on_sync && o->window_ns <= 0)
+			return cfgerr(err, errsz, "message '%s': sampled on SYNC needs its period (> 0)",
+			              o->message);
+		sl->on_sync = o->on_sync;
+		sl->sync_window = o->window_ns;
+		if (o->id_mask) {
+			uint32_t full = m->ext ? CD_EFF_MASK : CD_SFF_MASK;
+			if ((o->id_mask & ~full) || (m->id & ~o->id_mask & full) != 0)
+				return cfgerr(err, errsz,
+				              "message '%s': id mask 0x%X must be within the id's bits and keep "
+				              "every bit set in its id 0x%X",
+				              o->message, o->id_mask, m->id);
+			ds->mk[ds->n_mk++] = (masked){ mi, o->id_mask, m->id & o->id_mask, m->ext };
+		}
+	}
+	return 0;
+}
+
+/* Packets: their parts, offsets, header and checksum. */
+static int setup_packets(cd_devset *ds, const cd_devset_config *cfg, char *err, size_t errsz)
+{
+	if (!cfg->n_packet)
+		return 0;
+	if (cfg->n_packet > INT16_MAX || !(ds->pk = calloc(cfg->n_packet, sizeof *ds->pk)))
+		return -ENOMEM;
+	for (unsigned k = 0; k < cfg->n_packet; k++) {
+		const cd_packet_cfg *c = &cfg->packet[k];
+		packet              *P = &ds->pk[k];
+		P->msg = msg_index(ds, c->message);
+		if (P->msg < 0)
+			return cfgerr(err, errsz, "packet '%s': message not in %s", c->message, ds->db->source);
+		if (c->n_parts < 1 || c->n_parts > CD_PACKET_MAX_PARTS)
+			return cfgerr(err, errsz, "packet '%s': 1..%d parts, got %u", c->message,
+			              CD_PACKET_MAX_PARTS, c->n_parts);
+		if (c->n_header > CD_PACKET_MAX_HEADER || c->window_ns <= 0)
+			return cfgerr(err, errsz, "packet '%s': at most %d header bytes and a window > 0",
+			              c->message, CD_PACKET_MAX_HEADER);
+		unsigned off = 0;
+		for (unsigned p = 0; p < c->n_parts; p++) {
+			int32_t mi = msg_index(ds, c->part[p]);
+			if (mi < 0)
+				return cfgerr(err, errsz, "packet '%s': part '%s' not in %s", c->message,
+				              c->part[p], ds->db->source);
+			if (mi == P->msg)
+				return cfgerr(err, errsz, "packet '%s': a part of itself", c->message);
+			if (ds->ms[mi].packet >= 0 && ds->ms[mi].packet != (int16_t)k)
+				return cfgerr(err, errsz, "packet '%s': message '%s' is already a part of packet '%s'",
+				              c->message, c->part[p],
+				              ds->db->messages[ds->pk[ds->ms[mi].packet].msg].name);
+			ds->ms[mi].packet = (int16_t)k;
+			P->part[p] = mi;
+			P->off[p] = (uint8_t)off;
+			off += ds->db->messages[mi].len;
+		}
+		const cd_dbc_message *m = &ds->db->messages[P->msg];
+		if (off != m->len)
+			return cfgerr(err, errsz, "packet '%s': its parts have %u bytes, its DBC message %u",
+			              c->message, off, m->len);
+		unsigned csum_len = c->checksum == CD_CSUM_SUM16BE || c->checksum == CD_CSUM_SUM16LE ? 2
+		                    : c->checksum != CD_CSUM_NONE                                 ? 1
+		                                                                                  : 0;
+		if (c->n_header + csum_len > off || c->n_header > ds->db->messages[P->part[0]].len)
+			return cfgerr(err, errsz, "packet '%s': header and checksum do not fit", c->message);
+		P->n_parts = c->n_parts;
+		memcpy(P->header, c->header, c->n_header);
+		P->n_header = c->n_header;
+		P->csum = c->checksum;
+		P->window = c->window_ns;
+		P->buf.id = m->id;
+		P->buf.len = m->len;
+		P->buf.flags = (uint8_t)((m->ext ? CD_FRAME_EFF : 0) | (m->fd ? CD_FRAME_FD : 0));
+		ds->n_pk++;
+	}
+	return 0;
+}
+
+/* CANopen nodes: the devices they are (after the devices). */
+static int setup_nodes(cd_devset *ds, const cd_devset_config *cfg, char *err, size_t errsz)
+{
+	for (unsigned b = 0; b < CD_DEVSET_MAX_BUSES; b++) {
+		ds->sync_id[b] = cfg->sync_id[b];
+		if (cfg->sync_id[b] > CD_SFF_MASK)
+			return cfgerr(err, errsz, "bus %u: SYNC id 0x%X beyond 11 bits", b, cfg->sync_id[b]);
+		for (unsigned i = 0; i < 128; i++)
+			ds->node_of[b][i] = -1;
+	}
+	if (!cfg->n_node)
+		return 0;
+	if (cfg->n_node > 1024 || !(ds->node = calloc(cfg->n_node, sizeof *ds->node)))
+		return -ENOMEM;
+	for (unsigned k = 0; k < cfg->n_node; k++) {
+		const cd_node_cfg *c = &cfg->node[k];
+		node              *N = &ds->node[k];
+		cd_dev_kind        kind;
+		unsigned           i;
+		if (c->bus >= CD_DEVSET_MAX_BUSES || c->node < 1 || c->node > 127)
+			return cfgerr(err, errsz, "node %u on bus %u: expected node 1..127 on bus 0..%d", c->node,
+			              c->bus, CD_DEVSET_MAX_BUSES - 1);
+		if (ds->node_of[c->bus][c->node] >= 0)
+			return cfgerr(err, errsz, "node %u on bus %u given twice", c->node, c->bus);
+		if (cd_devset_lookup(ds, c->device, &kind, &i) < 0)
+			return cfgerr(err, errsz, "node %u: device '%s' is not configured", c->node, c->device);
+		dev_head *d = dev_at(ds, kind, i);
+		if (d->node >= 0)
+			return cfgerr(err, errsz, "%s: two CANopen nodes", d->name);
+		if (c->heartbeat_ns < 0)
+			return cfgerr(err, errsz, "%s: heartbeat period must be >= 0", d->name);
+		d->node = (int16_t)k;
+		N->bus = c->bus;
+		N->id = c->node;
+		N->kind = (uint8_t)kind;
+		N->dev = (uint16_t)i;
+		N->hb_period = c->heartbeat_ns;
+		N->s.state = 255;
+		ds->node_of[c->bus][c->node] = (int16_t)k;
+		ds->n_node++;
+	}
+	return 0;
+}
+
 int cd_devset_init(cd_devset **out, const cd_dbc *db, const cd_devset_config *cfg, char *err, size_t errsz)
 {
 	/* The configuration's arrays, by kind. */
@@ -637,8 +944,12 @@ int cd_devset_init(cd_devset **out, const cd_dbc *db, const cd_devset_config *cf
 		rc = -ENOMEM;
 		goto fail;
 	}
-	for (uint32_t k = 0; k < db->n_messages; k++)
+	for (uint32_t k = 0; k < db->n_messages; k++) {
 		ds->ms[k].seq_sig = -1;
+		ds->ms[k].packet = -1;
+	}
+	if ((rc = setup_messages(ds, cfg, err, errsz)) || (rc = setup_packets(ds, cfg, err, errsz)))
+		goto fail;
 	for (unsigned k = 0; k < CD_DEV_KINDS; k++) {
 		if (n[k] > UINT16_MAX || (n[k] && !cfgs[k])) {
 			rc = cfgerr(err, errsz, "%u %s devices given (at most %u, and a list)", n[k],
@@ -651,11 +962,23 @@ int cd_devset_init(cd_devset **out, const cd_dbc *db, const cd_devset_config *cf
 		}
 		for (unsigned i = 0; i < n[k]; i++) {
 			const char *c = (const char *)cfgs[k] + (size_t)i * kinds[k].cfg_size;
+			dev_at(ds, k, i)->node = -1;
+			dev_at(ds, k, i)->stale = true;
 			if ((rc = kinds[k].init(ds, dev_at(ds, k, i), c, i, err, errsz)))
 				goto fail;
 			ds->n[k]++;
 		}
 	}
+	/* A part's frames go to its packet only. */
+	for (uint32_t k = 0; k < db->n_messages; k++)
+		if (ds->ms[k].packet >= 0 && ds->ms[k].n_subs) {
+			rc = cfgerr(err, errsz, "%s: message '%s' is a part of packet '%s': use the packet's signals",
+			            dev_at(ds, ds->ms[k].subs[0].kind, ds->ms[k].subs[0].dev)->name,
+			            db->messages[k].name, db->messages[ds->pk[ds->ms[k].packet].msg].name);
+			goto fail;
+		}
+	if ((rc = setup_nodes(ds, cfg, err, errsz)))
+		goto fail;
 	*out = ds;
 	return 0;
 fail:
@@ -672,6 +995,9 @@ void cd_devset_free(cd_devset *ds)
 	free(ds->val);
 	free(ds->vst);
 	free(ds->ms);
+	free(ds->pk);
+	free(ds->node);
+	free(ds->mk);
 	free(ds);
 }
 
@@ -680,14 +1006,19 @@ void cd_devset_free(cd_devset *ds)
 /* Reads the status signal of a device from the frame being fed. */
 static void feed_status(cd_devset *ds, checks *ck, int32_t msg, uint32_t first)
 {
-	if (ck->status.msg != msg)
+	/* State in the identifier: the frame's own bits, every frame. */
+	uint32_t idbits = ds->cur_id & ck->id_mask;
+	if (ck->status.msg != msg) {
+		if (ck->id_mask)
+			ck->status_bits = (ck->status_bits & ck->fault_mask) | idbits;
 		return;
+	}
 	uint32_t gi = first + ck->status.sig;
 	if (!(ds->vst[gi] & CD_SIG_PRESENT))
 		return;
 	double   v = ds->val[gi];
 	uint64_t raw = v >= 0 && v < 18446744073709551616.0 ? (uint64_t)v : ~0ull;
-	ck->status_bits = (uint32_t)(raw & ck->fault_mask);
+	ck->status_bits = (uint32_t)(raw & ck->fault_mask) | idbits;
 }
 
 /* Position against the integral of velocity: d = Δq - (v_prev + v)/2 Δt per
@@ -761,7 +1092,9 @@ static void pv_update(joint *J, double q, double v, int64_t t, uint64_t cycles)
 static void joint_feed(cd_devset *ds, dev_head *d, int32_t msg, int64_t t, uint32_t first)
 {
 	joint *J = (joint *)d;
-	bool   new_q = false;
+	double v[3];
+	bool   sat[3] = { false, false, false };
+	uint8_t got = 0;
 	for (int k = 0; k < 3; k++) {
 		if (J->r[k].msg != msg)
 			continue;
@@ -771,26 +1104,64 @@ static void joint_feed(cd_devset *ds, dev_head *d, int32_t msg, int64_t t, uint3
 			continue;
 		if (st & CD_SIG_OUT_RANGE) {
 			J->h.st.out_of_range++;
+			J->pend = 0; /* this sample cannot complete */
 			continue;
 		}
-		double v = ds->val[gi] * J->r[k].si;
-		if (!isfinite(v)) {
+		v[k] = ds->val[gi] * J->r[k].si;
+		if (!isfinite(v[k])) {
 			J->h.st.non_finite++;
+			J->pend = 0;
 			continue;
 		}
-		if (k > 0) {
-			J->sat_k[k] = saturated(&J->r[k], ds->val[gi]);
-			J->h.ck.sat_now = J->sat_k[1] || J->sat_k[2];
-		} else {
-			new_q = true;
-		}
-		J->v[k].v = v;
-		J->v[k].t_ns = t;
-		if (k == 0)
-			J->h.st.samples++;
+		if (k > 0)
+			sat[k] = saturated(&J->r[k], ds->val[gi]);
+		got |= (uint8_t)(1u << k);
 	}
-	if (new_q)
-		pv_update(J, J->v[0].v, J->v[1].v, t, ds->ms[msg].cur_cycles);
+	if (!got)
+		return;
+	if (!J->window) {
+		/* One message: its signals are one sample. */
+		for (int k = 0; k < 3; k++)
+			if (got & (1u << k)) {
+				J->v[k].v = v[k];
+				J->v[k].t_ns = t;
+				if (k > 0)
+					J->sat_k[k] = sat[k];
+			}
+		J->h.ck.sat_now = J->sat_k[1] || J->sat_k[2];
+		if (got & 1u) {
+			J->h.st.samples++;
+			pv_update(J, J->v[0].v, J->v[1].v, t, ds->ms[msg].cur_cycles);
+		}
+		return;
+	}
+	/* Several messages: a sample is its parts within one window, each
+	 * once; a part twice or too late tears the one being assembled. */
+	if (J->pend && ((J->pend & got) || t - J->pend_t0 > J->window || t < J->pend_t0)) {
+		J->h.st.torn++;
+		J->pend = 0;
+	}
+	if (!J->pend)
+		J->pend_t0 = t;
+	for (int k = 0; k < 3; k++)
+		if (got & (1u << k)) {
+			J->pv[k].v = v[k];
+			J->pv[k].t_ns = t;
+			J->pend_sat[k] = sat[k];
+		}
+	J->pend |= got;
+	if (J->pend != J->need)
+		return;
+	for (int k = 0; k < 3; k++)
+		if (J->need & (1u << k)) {
+			J->v[k] = J->pv[k];
+			if (k > 0)
+				J->sat_k[k] = J->pend_sat[k];
+		}
+	J->pend = 0;
+	J->h.ck.sat_now = J->sat_k[1] || J->sat_k[2];
+	J->h.st.samples++;
+	pv_update(J, J->v[0].v, J->v[1].v, J->v[0].t_ns, ds->ms[J->r[0].msg].cur_cycles);
 }
 
 static void ft_complete(ft *F, const double g[6], int64_t t, uint64_t seq)
@@ -868,23 +1239,43 @@ static void ft_feed(cd_devset *ds, dev_head *d, int32_t msg, int64_t t, uint32_t
 		g[k] = ds->val[gi] * F->g[k].si;
 	}
 	const msgslot *m = &ds->ms[msg];
-	uint64_t       seq = m->seq_sig >= 0 ? m->cur_seq : 0;
+	const bool     part_seq = m->seq_sig >= 0;
+	uint64_t       seq = part_seq ? m->cur_seq : 0;
 	if (F->n_parts == 1) {
 		ft_complete(F, g, t, seq);
 		return;
 	}
-	if (F->have && seq != F->pending_seq) {
+	/* Counters compare where both sides have one (a device may number
+	 * only its last frame); the window holds for every part. */
+	bool other_cycle = part_seq && F->pend_seq_set && seq != F->pending_seq;
+	bool too_late = F->window && (t - F->pt0 > F->window || t < F->pt0);
+	bool dropped = F->have != 0;
+	if (F->have && (other_cycle || too_late)) {
 		/* Parts of different cycles: drop what was collected, never mix. */
-		F->h.st.mismatched++;
+		F->h.st.torn++;
 		F->have = 0;
 	} else if (F->have & (1u << p)) {
-		/* Same counter twice for one part: the set is ambiguous. */
-		F->h.st.mismatched++;
+		/* The same part twice for one set: it is ambiguous. */
+		F->h.st.torn++;
 		F->have = 0;
+	} else {
+		dropped = false;
+	}
+	/* Paired by time, a set begins with its first part (the response's
+	 * first frame): a later part alone belongs to a set already lost. */
+	if (!F->have && p != 0 && F->window) {
+		if (!dropped)
+			F->h.st.torn++;
+		return;
 	}
 	if (!F->have) {
+		F->pend_seq_set = false;
+		F->pending_seq = 0;
+		F->pt = F->pt0 = t;
+	}
+	if (part_seq && !F->pend_seq_set) {
 		F->pending_seq = seq;
-		F->pt = t;
+		F->pend_seq_set = true;
 	}
 	F->have |= (uint8_t)(1u << p);
 	for (int k = 0; k < 6; k++)
@@ -922,6 +1313,116 @@ static void torque_feed(cd_devset *ds, dev_head *d, int32_t msg, int64_t t, uint
 	T->h.st.samples++;
 }
 
+/* Boot-up, heartbeat and EMCY of a configured CANopen node (CiA 301: COB-ID
+ * 0x700 + node carries the NMT state, 0 = boot-up; 0x080 + node the EMCY:
+ * error code, little-endian, then the error register). Returns true when
+ * the frame was one. */
+static bool node_frame(cd_devset *ds, const cd_frame *f)
+{
+	uint32_t fn = f->id & 0x780, nid = f->id & 0x7F;
+	if ((fn != 0x700 && fn != 0x080) || nid == 0)
+		return false;
+	int16_t k = ds->node_of[f->bus][nid];
+	if (k < 0)
+		return false;
+	node *N = &ds->node[k];
+	if (fn == 0x700) {
+		if (f->len < 1)
+			return false;
+		uint8_t st = f->data[0] & 0x7F;
+		N->s.state = st;
+		N->s.heartbeats++;
+		N->s.last_hb_ns = f->t_ns;
+		if (st == 0) {
+			/* A node that boots has forgotten its faults and its start. */
+			N->s.boots++;
+			N->s.emcy_code = 0;
+			N->s.emcy_reg = 0;
+			dev_at(ds, N->kind, N->dev)->st.boots++;
+		}
+		return true;
+	}
+	if (f->len < 3)
+		return false;
+	N->s.emcy_code = (uint16_t)(f->data[0] | (f->data[1] << 8));
+	N->s.emcy_reg = f->data[2];
+	dev_at(ds, N->kind, N->dev)->st.emcy++;
+	return true;
+}
+
+/* The last byte a signal occupies (its bits are contiguous in the codec's
+ * linear numbering, whatever its byte order). */
+static unsigned last_byte(const cd_dbc_signal *g)
+{
+	return (unsigned)(g->lin_first + g->length - 1u) >> 3;
+}
+
+static int feed_message(cd_devset *ds, const cd_dbc_message *m, const cd_frame *f);
+
+/* A frame of a packet's part: appended in order; the complete packet, its
+ * header and checksum right, is fed as its own message. */
+static int packet_feed(cd_devset *ds, packet *P, int32_t mi, const cd_frame *f)
+{
+	const cd_dbc_message *pm = &ds->db->messages[mi];
+	if (f->len != pm->len || (f->flags & CD_FRAME_RTR) || !(f->flags & CD_FRAME_FD) != !pm->fd) {
+		if (f->len != pm->len)
+			ds->st.bad_len++;
+		else
+			ds->st.bad_kind++;
+		return f->len != pm->len ? -EMSGSIZE : -EPROTO;
+	}
+	ds->st.used++;
+	if (P->next && (P->part[P->next] != mi || f->t_ns - P->t0 > P->window || f->t_ns < P->t0)) {
+		ds->st.torn_packets++; /* a part missing, late, or out of order */
+		P->next = 0;
+	}
+	if (P->next == 0) {
+		if (P->part[0] != mi || memcmp(f->data, P->header, P->n_header) != 0) {
+			ds->st.torn_packets++; /* the middle of a packet whose start was not seen */
+			return 1;
+		}
+		P->t0 = f->t_ns;
+	}
+	memcpy(P->buf.data + P->off[P->next], f->data, f->len);
+	if (++P->next < P->n_parts)
+		return 1;
+	P->next = 0;
+	const unsigned n = P->buf.len;
+	const uint8_t *d = P->buf.data;
+	bool           ok = true;
+	uint32_t       sum = 0;
+	switch (P->csum) {
+	case CD_CSUM_NONE:
+		break;
+	case CD_CSUM_SUM16BE:
+	case CD_CSUM_SUM16LE:
+		for (unsigned i = 0; i + 2 < n; i++)
+			sum += d[i];
+		ok = (sum & 0xFFFF) == (P->csum == CD_CSUM_SUM16BE ? (uint32_t)(d[n - 2] << 8 | d[n - 1])
+		                                                   : (uint32_t)(d[n - 1] << 8 | d[n - 2]));
+		break;
+	case CD_CSUM_SUM8:
+		for (unsigned i = 0; i + 1 < n; i++)
+			sum += d[i];
+		ok = (sum & 0xFF) == d[n - 1];
+		break;
+	case CD_CSUM_XOR8:
+		for (unsigned i = 0; i + 1 < n; i++)
+			sum ^= d[i];
+		ok = sum == d[n - 1];
+		break;
+	}
+	if (!ok) {
+		ds->st.bad_packets++;
+		return -EBADMSG;
+	}
+	/* The packet's time is its first part's: the sample was taken before
+	 * any of it was sent. */
+	P->buf.t_ns = P->t0;
+	P->buf.bus = f->bus;
+	return feed_message(ds, &ds->db->messages[P->msg], &P->buf);
+}
+
 int cd_devset_feed(cd_devset *ds, const cd_frame *f)
 {
 	ds->st.frames++;
@@ -929,18 +1430,57 @@ int cd_devset_feed(cd_devset *ds, const cd_frame *f)
 		ds->st.bad_kind++;
 		return -EPROTO;
 	}
-	const cd_dbc_message *m = cd_dbc_find(ds->db, f->id, (f->flags & CD_FRAME_EFF) != 0);
+	/* The CANopen protocol's own frames come before the DBC's messages. */
+	if (!(f->flags & (CD_FRAME_EFF | CD_FRAME_FD | CD_FRAME_RTR)) && f->bus < CD_DEVSET_MAX_BUSES) {
+		if (f->id == ds->sync_id[f->bus] && f->id) {
+			ds->sync_t[f->bus] = f->t_ns;
+			ds->st.syncs++;
+			ds->st.used++;
+			return 1;
+		}
+		if (ds->n_node && node_frame(ds, f)) {
+			ds->st.used++;
+			return 1;
+		}
+	}
+	const bool            ext = (f->flags & CD_FRAME_EFF) != 0;
+	const cd_dbc_message *m = cd_dbc_find(ds->db, f->id, ext);
+	for (unsigned k = 0; !m && k < ds->n_mk; k++)
+		if (ds->mk[k].ext == ext && (f->id & ds->mk[k].mask) == ds->mk[k].want)
+			m = &ds->db->messages[ds->mk[k].msg];
 	if (!m) {
 		ds->st.unknown_id++;
 		return 0;
 	}
-	int32_t  mi = (int32_t)(m - ds->db->messages);
-	msgslot *slot = &ds->ms[mi];
-	if (slot->n_subs == 0) {
+	int32_t mi = (int32_t)(m - ds->db->messages);
+	if (ds->ms[mi].packet >= 0)
+		return packet_feed(ds, &ds->pk[ds->ms[mi].packet], mi, f);
+	if (ds->ms[mi].n_subs == 0) {
 		ds->st.unused_id++;
 		return 0;
 	}
-	int n = cd_dbc_decode(m, ds->db, f, ds->val + m->first_signal, ds->vst + m->first_signal, NULL);
+	return feed_message(ds, m, f);
+}
+
+/* Decodes a frame of message m once and hands it to every device using it. */
+static int feed_message(cd_devset *ds, const cd_dbc_message *m, const cd_frame *f)
+{
+	int32_t  mi = (int32_t)(m - ds->db->messages);
+	msgslot *slot = &ds->ms[mi];
+	int      n;
+	if (f->len < m->len && slot->min_len && f->len >= slot->min_len) {
+		/* A shorter frame: what it carries is decoded, the rest absent. */
+		cd_frame pad = *f;
+		memset(pad.data + f->len, 0, sizeof pad.data - f->len);
+		pad.len = m->len;
+		n = cd_dbc_decode(m, ds->db, &pad, ds->val + m->first_signal, ds->vst + m->first_signal, NULL);
+		const cd_dbc_signal *sg = cd_dbc_signals(ds->db, m);
+		for (uint32_t k = 0; n >= 0 && k < m->n_signals; k++)
+			if (last_byte(&sg[k]) >= f->len)
+				ds->vst[m->first_signal + k] = 0;
+	} else {
+		n = cd_dbc_decode(m, ds->db, f, ds->val + m->first_signal, ds->vst + m->first_signal, NULL);
+	}
 	if (n < 0) {
 		if (n == -EMSGSIZE)
 			ds->st.bad_len++;
@@ -951,7 +1491,8 @@ int cd_devset_feed(cd_devset *ds, const cd_frame *f)
 	ds->st.used++;
 	if (slot->seq_sig >= 0) {
 		uint64_t raw = 0;
-		cd_signal_raw(&ds->db->signals[m->first_signal + slot->seq_sig], f->data, f->len, &raw);
+		if (ds->vst[m->first_signal + slot->seq_sig] & CD_SIG_PRESENT)
+			cd_signal_raw(&ds->db->signals[m->first_signal + slot->seq_sig], f->data, f->len, &raw);
 		uint64_t mask = slot->seq_bits >= 64 ? ~0ull : ((1ull << slot->seq_bits) - 1);
 		raw &= mask;
 		bool repeat = false;
@@ -972,13 +1513,31 @@ int cd_devset_feed(cd_devset *ds, const cd_frame *f)
 		if (repeat)
 			return 1;
 	}
+	/* A synchronous PDO was sampled at its SYNC, not when it arrived. */
+	int64_t t = f->t_ns;
+	if (slot->on_sync) {
+		int64_t ts = f->bus < CD_DEVSET_MAX_BUSES ? ds->sync_t[f->bus] : 0;
+		if (ts > 0 && t >= ts && t - ts <= slot->sync_window)
+			t = ts;
+		else
+			ds->st.late_sync++;
+	}
+	ds->cur_id = f->id;
 	for (unsigned k = 0; k < slot->n_subs; k++) {
 		const sub *s = &slot->subs[k];
 		dev_head  *d = dev_at(ds, s->kind, s->dev);
 		feed_status(ds, &d->ck, mi, m->first_signal);
-		kinds[s->kind].feed(ds, d, mi, f->t_ns, m->first_signal);
+		kinds[s->kind].feed(ds, d, mi, t, m->first_signal);
 	}
 	return 1;
+}
+
+void cd_devset_sync(cd_devset *ds, unsigned bus, int64_t t_ns)
+{
+	if (bus < CD_DEVSET_MAX_BUSES) {
+		ds->sync_t[bus] = t_ns;
+		ds->st.syncs++;
+	}
 }
 
 static bool is_stale(const cd_value *v, int64_t max_age, int64_t now)
@@ -988,15 +1547,41 @@ static bool is_stale(const cd_value *v, int64_t max_age, int64_t now)
 
 /* The most telling problem first: the device's own fault report, then the
  * value at its rail, then frozen gauges, then inconsistent joint data. */
-static void set_problem(checks *ck, uint8_t p, cd_dev_stats *st)
+static void set_problem(checks *ck, uint8_t p, uint8_t np, uint32_t nbits, cd_dev_stats *st)
 {
+	uint32_t bits = 0;
 	if (ck->status_bits)
-		p = CD_DEV_FAULT_BITS;
+		p = CD_DEV_FAULT_BITS, bits = ck->status_bits;
+	else if (np)
+		p = np, bits = nbits;
 	else if (ck->sat_now)
 		p = CD_DEV_SATURATED;
 	if (p && !ck->problem)
 		st->fault_events++;
 	ck->problem = p;
+	ck->problem_bits = bits;
+}
+
+/* What a CANopen node says of its device: an EMCY in force, an NMT state
+ * other than operational, a heartbeat that stopped. */
+static uint8_t node_problem(const cd_devset *ds, const dev_head *d, int64_t now, uint32_t *bits)
+{
+	if (d->node < 0)
+		return CD_DEV_OK;
+	const node *N = &ds->node[d->node];
+	if (N->s.emcy_code) {
+		*bits = (uint32_t)N->s.emcy_code << 8 | N->s.emcy_reg;
+		return CD_DEV_EMCY;
+	}
+	if (N->hb_period > 0) {
+		if (N->s.last_hb_ns == 0 || now - N->s.last_hb_ns > 3 * N->hb_period)
+			return CD_DEV_HEARTBEAT;
+		if (N->s.state != 5) {
+			*bits = N->s.state;
+			return CD_DEV_NOT_OPERATIONAL;
+		}
+	}
+	return CD_DEV_OK;
 }
 
 static uint8_t joint_update(dev_head *d, int64_t now_ns)
@@ -1009,6 +1594,7 @@ static uint8_t joint_update(dev_head *d, int64_t now_ns)
 	if (s & ~J->stale)
 		d->st.stale_events++;
 	J->stale = s;
+	d->stale = s != 0;
 	return J->pv_bad ? CD_DEV_PV_MISMATCH : CD_DEV_OK;
 }
 
@@ -1019,6 +1605,7 @@ static uint8_t ft_update(dev_head *d, int64_t now_ns)
 	if (s && !F->out.stale)
 		d->st.stale_events++;
 	F->out.stale = s;
+	d->stale = s;
 	/* Frozen: identical gauges for stuck_ns, over at least two samples. */
 	bool stuck =
 	    F->stuck_ns > 0 && F->have_g && F->same_samples >= 2 && F->out.t_ns - F->changed_t >= F->stuck_ns;
@@ -1032,6 +1619,7 @@ static uint8_t torque_update(dev_head *d, int64_t now_ns)
 	if (s && !T->out.stale)
 		d->st.stale_events++;
 	T->out.stale = s;
+	d->stale = s;
 	return CD_DEV_OK;
 }
 
@@ -1040,7 +1628,10 @@ void cd_devset_update(cd_devset *ds, int64_t now_ns)
 	for (unsigned k = 0; k < CD_DEV_KINDS; k++)
 		for (unsigned i = 0; i < ds->n[k]; i++) {
 			dev_head *d = dev_at(ds, k, i);
-			set_problem(&d->ck, kinds[k].update(d, now_ns), &d->st);
+			uint32_t  nbits = 0;
+			uint8_t   p = kinds[k].update(d, now_ns);
+			uint8_t   np = node_problem(ds, d, now_ns, &nbits);
+			set_problem(&d->ck, p, np, nbits, &d->st);
 		}
 }
 
@@ -1059,7 +1650,7 @@ int cd_devset_joint(const cd_devset *ds, unsigned i, cd_joint_sample *out)
 	out->tau = J->v[2];
 	out->stale = J->stale;
 	out->problem = J->h.ck.problem;
-	out->status_bits = J->h.ck.status_bits;
+	out->status_bits = J->h.ck.problem_bits;
 	return 0;
 }
 
@@ -1070,7 +1661,7 @@ int cd_devset_ft(const cd_devset *ds, unsigned i, cd_ft_sample *out)
 	const ft *F = (const ft *)dev_at(ds, CD_DEV_FT, i);
 	*out = F->out;
 	out->problem = F->h.ck.problem;
-	out->status_bits = F->h.ck.status_bits;
+	out->status_bits = F->h.ck.problem_bits;
 	return 0;
 }
 
@@ -1081,7 +1672,7 @@ int cd_devset_torque(const cd_devset *ds, unsigned i, cd_torque_sample *out)
 	const torque *T = (const torque *)dev_at(ds, CD_DEV_TORQUE, i);
 	*out = T->out;
 	out->problem = T->h.ck.problem;
-	out->status_bits = T->h.ck.status_bits;
+	out->status_bits = T->h.ck.problem_bits;
 	return 0;
 }
 
@@ -1115,6 +1706,49 @@ int cd_devset_find(const cd_devset *ds, cd_dev_kind kind, const char *name)
 		if (strcmp(dev_at(ds, kind, i)->name, name) == 0)
 			return (int)i;
 	return -1;
+}
+
+int cd_devset_lookup(const cd_devset *ds, const char *name, cd_dev_kind *kind, unsigned *index)
+{
+	for (unsigned k = 0; k < CD_DEV_KINDS; k++) {
+		int i = cd_devset_find(ds, (cd_dev_kind)k, name);
+		if (i >= 0) {
+			*kind = (cd_dev_kind)k;
+			*index = (unsigned)i;
+			return 0;
+		}
+	}
+	return -1;
+}
+
+bool cd_devset_dev_stale(const cd_devset *ds, cd_dev_kind kind, unsigned i)
+{
+	if ((unsigned)kind >= CD_DEV_KINDS || i >= ds->n[kind])
+		return true;
+	return dev_at(ds, kind, i)->stale;
+}
+
+uint8_t cd_devset_dev_problem(const cd_devset *ds, cd_dev_kind kind, unsigned i, uint32_t *bits)
+{
+	if ((unsigned)kind >= CD_DEV_KINDS || i >= ds->n[kind])
+		return CD_DEV_OK;
+	const dev_head *d = dev_at(ds, kind, i);
+	if (bits)
+		*bits = d->ck.problem_bits;
+	return d->ck.problem;
+}
+
+int cd_devset_node(const cd_devset *ds, unsigned k, cd_node_state *out)
+{
+	if (k >= ds->n_node)
+		return -EINVAL;
+	*out = ds->node[k].s;
+	return 0;
+}
+
+unsigned cd_devset_node_count(const cd_devset *ds)
+{
+	return ds->n_node;
 }
 
 int cd_devset_ft_tare(cd_devset *ds, unsigned i, unsigned n)

@@ -30,10 +30,33 @@
  * that repeats itself goes stale.  The daemon's health machine turns each
  * problem into an invalid joint or sensor.
  *
- * Units: values are SI (rad, rad/s, N m, N).  A signal's DBC unit selects the
- * conversion: angle rad|deg|mrad|urad, angular velocity rad/s|deg/s|rpm|
- * mrad/s, torque Nm|N.m|N*m|mNm, force N|mN|kN, gauges any unit (raw counts
- * are used as decoded).  An unknown unit refuses the configuration.
+ * Units: values are SI (rad, rad/s, N m, N).  A signal's DBC unit, as
+ * cantools reads it (the file's bytes as cp1252), selects the conversion,
+ * computed once at cd_devset_init: angle rad, deg, rev, ...; angular
+ * velocity rad/s, deg/s, rev/s, rpm, ...; torque Nm, N.m, mN·m, Ncm, ...;
+ * force N, mN, kN; gauges any unit (raw counts are used as decoded).  The
+ * full list is cd_unit_si's table (docs/devices.md).  An unknown unit
+ * refuses the configuration, naming the DBC file and line of the signal.
+ *
+ * Samples that span frames: a device whose signals come in several messages
+ * (a joint's torque in a second PDO, an F/T's gauges in two response
+ * frames) takes a sample only when every part has arrived within one sample
+ * period of the first (window_ns), or, with counters, when the parts carry
+ * one counter value; anything else is a torn sample, counted and dropped,
+ * never mixed with the previous one.  A packet split over several frames
+ * (cd_packet_cfg) is reassembled, its header and checksum checked, then
+ * decoded as one DBC message.
+ *
+ * Receive options per message (cd_msg_opts): an identifier mask for devices
+ * that carry state in the identifier, shorter frames for devices whose
+ * length varies, and the SYNC time base: the sample time of a synchronous
+ * PDO is the SYNC that triggered it, not its own receive stamp.
+ *
+ * CANopen nodes (cd_node_cfg): a device may be a node; its boot-up,
+ * heartbeat and EMCY frames are read here: an EMCY is a device fault with
+ * its error code (cleared by the EMCY "no error" or a boot-up), a node not
+ * operational or whose heartbeat stopped is not trusted, and boot-ups are
+ * counted so that the daemon re-sends the node's start.
  *
  * F/T output is the wrench [Fx Fy Fz Mx My Mz] in the sensor's own frame and
  * sign convention: w = C (g - g0) - b, with C the 6x6 calibration matrix
@@ -55,8 +78,11 @@
 extern "C" {
 #endif
 
-#define CD_MAX_JOINTS   16
-#define CD_FT_MAX_PARTS 6 /* messages one F/T sensor's gauges may span */
+#define CD_MAX_JOINTS       16
+#define CD_FT_MAX_PARTS     6  /* messages one F/T sensor's gauges may span */
+#define CD_PACKET_MAX_PARTS 8  /* frames one packet may span */
+#define CD_PACKET_MAX_HEADER 8 /* header bytes a packet may require */
+#define CD_DEVSET_MAX_BUSES 8  /* cd_frame.bus values the set tells apart */
 
 /* The kinds of device.  A device's name (CD_NAME_MAX, common/limits.h) is
  * unique across every kind. */
@@ -88,6 +114,8 @@ typedef struct cd_dev_checks {
 	int64_t    pv_window_ns; /* joint: memory of that comparison (leaky sum time constant) */
 	int64_t    pv_period_ns; /* joint: the sender's sampling period (0: from the stamps) */
 	double accel_limit; /* joint: largest plausible |Δv|/Δt between samples, rad/s² or m/s² (0 off) */
+	uint32_t   id_fault_mask; /* bits of the received frame's identifier that mean a fault
+	                             (devices that carry their state in the id; 0 off) */
 } cd_dev_checks;
 
 /* cd_*_sample.problem */
@@ -97,6 +125,9 @@ enum {
 	CD_DEV_SATURATED = 2,   /* a value at or near its range end */
 	CD_DEV_STUCK = 3,       /* F/T gauges frozen */
 	CD_DEV_PV_MISMATCH = 4, /* joint position and velocity disagree */
+	CD_DEV_EMCY = 5,        /* CANopen EMCY: status_bits = error code << 8 | error register */
+	CD_DEV_NOT_OPERATIONAL = 6, /* CANopen node not in NMT operational (status_bits = its state) */
+	CD_DEV_HEARTBEAT = 7,   /* CANopen node's heartbeat stopped */
 };
 
 typedef struct cd_joint_config {
@@ -104,13 +135,17 @@ typedef struct cd_joint_config {
 	cd_sig_cfg    pos, vel, tau;     /* tau optional (message empty) */
 	cd_sig_cfg    seq;               /* optional counter of the pos message */
 	cd_dev_checks chk;               /* saturation: velocity and torque */
+	int64_t       window_ns;         /* signals in several messages: a sample's parts arrive
+	                                    within this (the sender's period); 0: taken one by one */
 } cd_joint_config;
 
 typedef struct cd_ft_config {
 	char          name[CD_NAME_MAX];    /* e.g. "ee_ft" */
 	cd_sig_cfg    gauge[6];             /* raw gauge channels g0..g5 */
-	cd_sig_cfg    seq[CD_FT_MAX_PARTS]; /* counter in each gauge message;
-	                                            required when gauges span >1 message */
+	cd_sig_cfg    seq[CD_FT_MAX_PARTS]; /* counter of a gauge message (optional) */
+	int64_t       window_ns;            /* gauges in several messages: the parts of one
+	                                       sample arrive within this; required when they
+	                                       span messages without counters */
 	double        calib[6][6];          /* row-major: w = calib * (g - zero) - bias */
 	double        zero[6];              /* gauge offsets (raw units) */
 	double        bias[6];              /* wrench bias (N, N m) */
@@ -163,10 +198,13 @@ typedef struct cd_dev_stats {
 	uint64_t seq_gaps;     /* counter values skipped (sum of gap sizes) in the
 	                             messages it uses, whichever device named the counter */
 	uint64_t seq_repeats;  /* counter did not advance (the frame is not used) */
-	uint64_t mismatched;   /* F/T: incomplete sets dropped (parts with differing counters) */
+	uint64_t torn;         /* samples dropped incomplete: parts of different cycles
+	                          (counters differ, a part twice, parts beyond one period) */
 	uint64_t out_of_range; /* values outside DBC [min,max], dropped */
 	uint64_t non_finite;   /* computed values that were NaN/inf, dropped */
 	uint64_t fault_events; /* transitions into a problem (CD_DEV_*) */
+	uint64_t boots;        /* CANopen boot-ups seen */
+	uint64_t emcy;         /* CANopen EMCY frames (error and reset) */
 } cd_dev_stats;
 
 /* ... and for the whole set. */
@@ -177,9 +215,68 @@ typedef struct cd_devset_stats {
 	uint64_t unused_id;  /* in the DBC but no device uses it */
 	uint64_t bad_len;    /* wrong length (DLC) or truncated */
 	uint64_t bad_kind;   /* RTR, error frame, FD-ness mismatch */
+	uint64_t torn_packets; /* packets dropped: a part out of order or beyond the window */
+	uint64_t bad_packets;  /* packets dropped: header or checksum wrong */
+	uint64_t syncs;      /* SYNC frames taken as the time base */
+	uint64_t late_sync;  /* on-SYNC frames with no SYNC within one window before them */
 } cd_devset_stats;
 
 typedef struct cd_devset cd_devset; /* opaque; allocated by cd_devset_init */
+
+/* How a message is received (the daemon's buses[].messages options). */
+typedef struct cd_msg_opts {
+	char     message[CD_DBC_NAME_MAX];
+	uint8_t  bus;       /* the bus carrying it (cd_frame.bus) */
+	uint32_t id_mask;   /* 0: its id exactly; else a frame whose id matches the message's
+	                       under the mask is this message (the other bits: state) */
+	uint8_t  min_len;   /* 0: the DBC length exactly; else frames of min_len.. bytes are
+	                       taken, signals beyond the frame's end absent */
+	bool     on_sync;   /* sampled at its bus's SYNC: its sample time is the SYNC's */
+	int64_t  window_ns; /* on_sync: a SYNC older than this is not this frame's */
+} cd_msg_opts;
+
+/* Checksum of a reassembled packet. */
+typedef enum cd_checksum {
+	CD_CSUM_NONE = 0,
+	CD_CSUM_SUM16BE, /* last 2 bytes: sum of the bytes before them, 16 bits, big-endian */
+	CD_CSUM_SUM16LE, /* ... little-endian */
+	CD_CSUM_SUM8,    /* last byte: sum of the bytes before it, 8 bits */
+	CD_CSUM_XOR8,    /* last byte: xor of the bytes before it */
+} cd_checksum;
+
+/* A packet split over frames: the parts (DBC messages received on the
+ * buses, one may repeat) in order, concatenated into the packet message (a
+ * DBC message no bus carries, of the parts' total length), which the devices
+ * then use like any other.  The first part must start with `header`. */
+typedef struct cd_packet_cfg {
+	char        message[CD_DBC_NAME_MAX];
+	char        part[CD_PACKET_MAX_PARTS][CD_DBC_NAME_MAX];
+	unsigned    n_parts;
+	uint8_t     header[CD_PACKET_MAX_HEADER];
+	unsigned    n_header;
+	cd_checksum checksum;
+	int64_t     window_ns; /* every part within this of the first (> 0) */
+} cd_packet_cfg;
+
+/* A CANopen node: which device it is, on which bus. */
+typedef struct cd_node_cfg {
+	uint8_t bus;
+	uint8_t node;                /* 1..127 */
+	char    device[CD_NAME_MAX];
+	int64_t heartbeat_ns;        /* its heartbeat period (0: not monitored); silent
+	                                for 3 periods is CD_DEV_HEARTBEAT */
+} cd_node_cfg;
+
+/* CANopen node state (cd_devset_node). */
+typedef struct cd_node_state {
+	uint8_t  state;       /* NMT state of its last heartbeat: 0 boot-up, 4 stopped,
+	                         5 operational, 127 pre-operational; 255 never heard */
+	uint64_t boots;       /* boot-ups seen */
+	uint64_t heartbeats;
+	uint16_t emcy_code;   /* last EMCY error code (0: none or reset) */
+	uint8_t  emcy_reg;    /* its error register */
+	int64_t  last_hb_ns;  /* receive time of the last heartbeat (0: never) */
+} cd_node_state;
 
 /* What cd_devset_init builds: the devices of every kind (NULL with a count
  * of 0 for a kind not used). */
@@ -190,7 +287,18 @@ typedef struct cd_devset_config {
 	unsigned                n_ft;
 	const cd_torque_config *torque;
 	unsigned                n_torque;
+	const cd_msg_opts      *msg;      /* receive options, per message (none: exact, DBC length) */
+	unsigned                n_msg;
+	const cd_packet_cfg    *packet;   /* packets reassembled from frames */
+	unsigned                n_packet;
+	const cd_node_cfg      *node;     /* CANopen nodes */
+	unsigned                n_node;
+	uint32_t sync_id[CD_DEVSET_MAX_BUSES]; /* per bus: the SYNC's 11-bit id taken as the time
+	                                          base, 0 none (a SYNC is never id 0, the NMT's) */
 } cd_devset_config;
+
+/* Zeroes a configuration: no devices, no SYNC on any bus. */
+void cd_devset_config_init(cd_devset_config *cfg);
 
 /* Builds the device set.  Resolves every signal against db (which must
  * outlive the set), checks: device names unique and non-empty; every
@@ -215,6 +323,11 @@ void cd_devset_free(cd_devset *ds);
  * errno for a bad frame (-EMSGSIZE length, -EPROTO kind).  RT-safe. */
 int cd_devset_feed(cd_devset *ds, const cd_frame *f);
 
+/* The SYNC of bus `bus` at t_ns: on-SYNC frames after it take its time.  The
+ * daemon calls it for the SYNC it produced (its own frames are not received);
+ * a received SYNC is taken by cd_devset_feed.  RT-safe. */
+void cd_devset_sync(cd_devset *ds, unsigned bus, int64_t t_ns);
+
 /* Recomputes staleness and the data problems (stuck, the latched ones) at
  * now_ns and counts fresh->stale and ok->problem transitions.  Call once per
  * tick after feeding.  RT-safe. */
@@ -237,6 +350,23 @@ void cd_devset_stats_get(const cd_devset *ds, cd_devset_stats *out);
 /* Index of a device of a kind by name, or -1.  Not RT (string compare), cheap. */
 int cd_devset_find(const cd_devset *ds, cd_dev_kind kind, const char *name);
 
+/* Kind and index of a device by name, whatever its kind: 0, or -1 (none).
+ * Not RT. */
+int cd_devset_lookup(const cd_devset *ds, const char *name, cd_dev_kind *kind, unsigned *index);
+
+/* Whether device i of a kind is stale (any of its data signals older than its
+ * maximum age, or never received) as of the last cd_devset_update.  RT-safe. */
+bool cd_devset_dev_stale(const cd_devset *ds, cd_dev_kind kind, unsigned i);
+
+/* Problem code (CD_DEV_*) of device i as of the last update, its bits in
+ * *bits (may be NULL).  RT-safe. */
+uint8_t cd_devset_dev_problem(const cd_devset *ds, cd_dev_kind kind, unsigned i, uint32_t *bits);
+
+/* CANopen node k (configuration order): its state.  -EINVAL for a bad k.
+ * RT-safe. */
+int cd_devset_node(const cd_devset *ds, unsigned k, cd_node_state *out);
+unsigned cd_devset_node_count(const cd_devset *ds);
+
 /* Tare: averages the next n (>= 1) complete samples of F/T sensor i and then
  * sets its bias so that the averaged wrench reads zero (bias is in wrench
  * units, so w = C (g - zero) - bias).  While taring, samples keep coming with
@@ -251,16 +381,21 @@ int cd_devset_ft_bias(const cd_devset *ds, unsigned i, double bias[6]);
 
 /* What a signal measures, for its unit's conversion to SI. */
 typedef enum cd_quantity {
-	CD_Q_ANGLE,   /* rad, deg, mrad, urad */
-	CD_Q_ANG_VEL, /* rad/s, deg/s, rpm, mrad/s */
-	CD_Q_TORQUE,  /* Nm, N.m, N*m, N m, mNm */
+	CD_Q_ANGLE,   /* rad, deg, rev, ... */
+	CD_Q_ANG_VEL, /* rad/s, deg/s, rev/s, rpm, ... */
+	CD_Q_TORQUE,  /* Nm, N.m, mN·m, Ncm, ... */
 	CD_Q_FORCE,   /* N, mN, kN */
-	CD_Q_GAUGE,   /* raw counts: any unit, factor 1 */
+	CD_Q_GAUGE,   /* raw counts, or a reading already calibrated: any unit, factor 1 */
 } cd_quantity;
 
-/* SI factor for a DBC unit string and quantity.  Returns the factor (> 0),
- * or 0 when the unit is not known for that quantity. */
+/* SI factor for a DBC unit string (its bytes as the DBC has them, read as
+ * cp1252 like cantools does; UTF-8 is taken too) and quantity.  Returns the
+ * factor (> 0), or 0 when the unit is not known for that quantity. */
 double cd_unit_si(const char *unit, cd_quantity quantity);
+
+/* The units a quantity accepts, comma-separated, into buf (for messages and
+ * docs).  Returns buf. */
+const char *cd_unit_list(cd_quantity quantity, char *buf, size_t size);
 
 #ifdef __cplusplus
 }

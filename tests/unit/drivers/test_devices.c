@@ -223,7 +223,7 @@ START_TEST(ft_pairing)
 	ck_assert_uint_eq(s.seq, 7);
 	expect_wrench(&s, g7, bias);
 	cd_devset_dev_stats(ds, CD_DEV_FT, 0, &st);
-	ck_assert_uint_eq(st.mismatched, 1);
+	ck_assert_uint_eq(st.torn, 1);
 	ck_assert_uint_eq(st.samples, 2);
 
 	/* A(8) lost: B(8) then A(9) do not mix; A(9)+B(9) pair. */
@@ -236,7 +236,7 @@ START_TEST(ft_pairing)
 	ck_assert_uint_eq(s.seq, 9);
 	expect_wrench(&s, g9, bias);
 	cd_devset_dev_stats(ds, CD_DEV_FT, 0, &st);
-	ck_assert_uint_eq(st.mismatched, 2);
+	ck_assert_uint_eq(st.torn, 2);
 	ck_assert_uint_eq(st.samples, 3);
 	ck_assert_uint_eq(st.seq_gaps, 2); /* 8 on FTA, 6 on FTB */
 }
@@ -401,11 +401,12 @@ START_TEST(config_errors)
 	init_fails(m_nan, "ft: calibration[0][1] is not finite");
 	init_fails(m_singular, "ft: calibration matrix is singular");
 	init_fails(m_zero_row, "ft: calibration row 3 is all zero");
-	init_fails(m_unit, "j1: pos: signal 'VEL' has unit 'rpm', expected one of: rad, deg");
+	init_fails(m_unit, "j1: pos: dev.dbc:4: signal 'VEL' of message 'JM' has unit 'rpm', which is not an "
+	                   "angle contactd converts; expected one of: rad, mrad, urad");
 	init_fails(m_signal, "ft: gauge[3]: signal 'G9' not in message 'FTB'");
 	init_fails(m_message, "j1: vel: message 'NOPE' not in dev.dbc");
 	init_fails(m_age, "j1: tau: max age must be > 0 ns");
-	init_fails(m_noseq, "ft: gauges span 2 messages, so message 'FTB' needs a seq counter");
+	init_fails(m_noseq, "ft: gauges span 2 messages without a counter in each, so a sample window is needed");
 	init_fails(m_dup, "j1: device name used twice");
 	init_fails(m_never, "signal 'NT' of message 'DEAD' is never decoded (dev.dbc: see contactd-dbc show)");
 }
