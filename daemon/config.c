@@ -1270,18 +1270,16 @@ static int check_device_refs(cdd_yaml *y, yaml_node_t *root, cdd_config *c)
 		cdd_bus_cfg *bc = &c->bus[b];
 		yaml_node_t *bn = cdd_yaml_seq_item(y, buses, b);
 		char p[128];
-		for (int k = 0; k < bc->ntx; k++)
-			if (bc->tx[k].device[0] && !device_named(c, bc->tx[k].device)) {
-				snprintf(p, sizeof p, "buses[%d].transmit[%d].device", b, k);
-				if (bc->tx[k].origin == CDD_TXO_NMT)
-					snprintf(p, sizeof p, "buses[%d].canopen.nodes", b);
-				return cdd_yaml_error(y, bn, p, "expected a device of devices:, got '%s'", bc->tx[k].device);
-			}
 		for (int k = 0; k < bc->canopen.nnodes; k++)
 			if (!device_named(c, bc->canopen.node[k].device)) {
 				snprintf(p, sizeof p, "buses[%d].canopen.nodes[%d].device", b, k);
 				return cdd_yaml_error(y, bn, p, "expected a device of devices:, got '%s'",
 						      bc->canopen.node[k].device);
+			}
+		for (int k = 0; k < bc->ntx; k++)
+			if (bc->tx[k].device[0] && !device_named(c, bc->tx[k].device)) {
+				snprintf(p, sizeof p, "buses[%d].transmit[%d].device", b, k);
+				return cdd_yaml_error(y, bn, p, "expected a device of devices:, got '%s'", bc->tx[k].device);
 			}
 		for (int k = 0; k < bc->npackets; k++) {
 			cd_packet_cfg *pk = &bc->packet[k].p;

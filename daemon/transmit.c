@@ -245,9 +245,11 @@ size_t cdd_tx_describe(const cdd_config *cfg, int bus, double loop_rate_hz, char
 			if (t->retry_ms > 0)
 				w = put(when, sizeof when, w, " and every %g ms while it is", t->retry_ms);
 		}
-		if (t->every_ticks)
-			w = put(when, sizeof when, w, "%severy %s%d ticks (%g Hz)", w ? ", " : "",
-				t->every_ticks == 1 ? "" : "", t->every_ticks, loop_rate_hz / t->every_ticks);
+		if (t->every_ticks == 1)
+			w = put(when, sizeof when, w, "%severy tick (%g Hz)", w ? ", " : "", loop_rate_hz);
+		else if (t->every_ticks)
+			w = put(when, sizeof when, w, "%severy %d ticks (%g Hz)", w ? ", " : "", t->every_ticks,
+				loop_rate_hz / t->every_ticks);
 		if (t->rate_hz > 0)
 			w = put(when, sizeof when, w, "%sat %g Hz", w ? ", " : "", t->rate_hz);
 		o = put(buf, len, o, "  %-14s id 0x%0*X%s  %-26s %s  (%s:%d%s)\n", t->name, t->ext ? 8 : 3, t->id,
