@@ -146,6 +146,13 @@ static int parse_checks(cdd_yaml *y, yaml_node_t *map, const char *path, cd_dev_
 		snprintf(p, sizeof p, "%s.fault_bits", path);
 		return cdd_yaml_error(y, v, p, "expected %s.status (the signal the bits are in) with it, got none", path);
 	}
+	if ((v = cdd_yaml_get(y, map, "id_fault_bits"))) {
+		long long bits;
+		snprintf(p, sizeof p, "%s.id_fault_bits", path);
+		if (cdd_yaml_int(y, v, p, 1, 0x1FFFFFFF, &bits))
+			return -EINVAL;
+		k->id_fault_mask = (uint32_t)bits;
+	}
 	if (opt_bool(y, map, path, "saturation", &k->saturation) ||
 	    opt_double(y, map, path, "saturation_margin", 0, 1e6, &k->sat_margin))
 		return -EINVAL;
@@ -708,7 +715,7 @@ static int parse_joints(cdd_yaml *y, yaml_node_t *n, cdd_config *c)
 {
 	static const char *const keys[] = { "name", "position", "velocity", "torque", "counter",
 		"max_age_us", "status", "fault_bits", "saturation", "saturation_margin", "pv_tolerance", "accel_limit",
-		"pv_window_ms", NULL };
+		"pv_window_ms", "gear_ratio", "id_fault_bits", NULL };
 	int len = cdd_yaml_seq_len(n);
 	if (len < 1 || len > CD_MAX_JOINTS)
 		return cdd_yaml_error(y, n, "devices.joints", "expected a list of 1..%d joint modules, got %s",
@@ -745,6 +752,11 @@ static int parse_joints(cdd_yaml *y, yaml_node_t *n, cdd_config *c)
 		}
 		if (parse_checks(y, j, path, CD_DEV_JOINT, age, c, &jc->chk))
 			return -EINVAL;
+		if ((v = cdd_yaml_get(y, j, "gear_ratio"))) {
+			snprintf(p, sizeof p, "%s.gear_ratio", path);
+			if (cdd_yaml_double(y, v, p, 1e-3, 1e4, &jc->gear))
+				return -EINVAL;
+		}
 		/* The sender's period, for the position/velocity check: the rate of
 		 * the position's message on its bus. It is also the window in
 		 * which a sample's parts arrive when its signals come in several
@@ -779,7 +791,8 @@ static int parse_matrix6(cdd_yaml *y, yaml_node_t *n, const char *path, double o
 static int parse_fts(cdd_yaml *y, yaml_node_t *n, cdd_config *c)
 {
 	static const char *const keys[] = { "name", "gauges", "counters", "calibration", "zero",
-		"bias", "max_age_us", "status", "fault_bits", "saturation", "saturation_margin", "stuck_ms", NULL };
+		"bias", "max_age_us", "status", "fault_bits", "saturation", "saturation_margin", "stuck_ms",
+		"id_fault_bits", NULL };
 	int len = cdd_yaml_seq_len(n);
 	if (len < 0 || len > CD_MAX_SENSORS)
 		return cdd_yaml_error(y, n, "devices.ft", "expected a list of 0..%d F/T sensors, got %s",
@@ -867,7 +880,7 @@ static int parse_fts(cdd_yaml *y, yaml_node_t *n, cdd_config *c)
 static int parse_torques(cdd_yaml *y, yaml_node_t *n, cdd_config *c)
 {
 	static const char *const keys[] = { "name", "torque", "counter", "scale", "bias",
-		"max_age_us", "status", "fault_bits", "saturation", "saturation_margin", NULL };
+		"max_age_us", "status", "fault_bits", "saturation", "saturation_margin", "id_fault_bits", NULL };
 	int len = cdd_yaml_seq_len(n);
 	if (len < 0 || len > CD_MAX_SENSORS)
 		return cdd_yaml_error(y, n, "devices.torque", "expected a list of 0..%d torque sensors, got %s",
@@ -1318,19 +1331,33 @@ int cdd_config_load(const char *path, cdd_config *c, char *err, size_t errlen)
 		cdd_yaml_error(&y, root, "dbc", "expected the DBC file describing the buses, got nothing");
 		goto out;
 	}
-	char dbc[PATH_MAX];
-	if (cdd_yaml_str(&y, v, "dbc", dbc, sizeof dbc))
-		goto out;
-	if (dbc[0] == '/')
-		snprintf(c->dbc_path, sizeof c->dbc_path, "%s", dbc);
-	else if (snprintf(c->dbc_path, sizeof c->dbc_path, "%s/%s", c->dir, dbc) >= (int)sizeof c->dbc_path) {
-		cdd_yaml_error(&y, v, "dbc", "expected a shorter path, got %zu characters", strlen(dbc));
-		goto out;
-	}
-	if (access(c->dbc_path, R_OK) != 0) {
-		cdd_yaml_error(&y, v, "dbc", "expected a readable DBC file, got '%s' (%s)", c->dbc_path,
-			       strerror(errno));
-		goto out;
+	/* One file, or a list: devices of several vendors, each DBC as published. */
+	{
+		int nd = v->type == YAML_SEQUENCE_NODE ? cdd_yaml_seq_len(v) : 1;
+		if (nd < 1 || nd > CD_DBC_MAX_FILES) {
+			cdd_yaml_error(&y, v, "dbc", "expected a DBC file or a list of 1..%d, got %d", CD_DBC_MAX_FILES, nd);
+			goto out;
+		}
+		for (int k = 0; k < nd; k++) {
+			yaml_node_t *e = v->type == YAML_SEQUENCE_NODE ? cdd_yaml_seq_item(&y, v, k) : v;
+			char dbc[PATH_MAX], key[32];
+			char *dst = c->dbc_paths[k];
+			snprintf(key, sizeof key, v->type == YAML_SEQUENCE_NODE ? "dbc[%d]" : "dbc", k);
+			if (cdd_yaml_str(&y, e, key, dbc, sizeof dbc))
+				goto out;
+			if (dbc[0] == '/')
+				snprintf(dst, PATH_MAX, "%s", dbc);
+			else if (snprintf(dst, PATH_MAX, "%s/%s", c->dir, dbc) >= PATH_MAX) {
+				cdd_yaml_error(&y, e, key, "expected a shorter path, got %zu characters", strlen(dbc));
+				goto out;
+			}
+			if (access(dst, R_OK) != 0) {
+				cdd_yaml_error(&y, e, key, "expected a readable DBC file, got '%s' (%s)", dst, strerror(errno));
+				goto out;
+			}
+		}
+		c->ndbc = nd;
+		snprintf(c->dbc_path, sizeof c->dbc_path, "%s", c->dbc_paths[0]);
 	}
 	v = cdd_yaml_get(&y, root, "buses");
 	if (!v) {

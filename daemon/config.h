@@ -118,7 +118,9 @@ typedef enum { CDD_BIAS_CONFIG = 0, CDD_BIAS_AUTO = 1, CDD_BIAS_NONE = 2 } cdd_b
 typedef struct {
 	char path[PATH_MAX];        /* the YAML file */
 	char dir[PATH_MAX];         /* its directory (relative paths resolve here) */
-	char dbc_path[PATH_MAX];    /* `dbc:` resolved */
+	char dbc_path[PATH_MAX];    /* `dbc:` resolved (the first of a list) */
+	char dbc_paths[CD_DBC_MAX_FILES][PATH_MAX]; /* every file of `dbc:` */
+	int ndbc;
 
 	int nbuses;
 	cdd_bus_cfg bus[CDD_MAX_BUSES];

@@ -131,7 +131,12 @@ int cdd_loop_init(cdd_loop *L, const cdd_config *cfg, const cd_model *model, boo
 	L->njoints = cd_model_joint_count(model);
 	L->nsensors = cd_model_sensor_count(model);
 
-	rc = cd_dbc_load(&L->dbc, cfg->dbc_path, derr, sizeof derr);
+	{
+		const char *paths[CD_DBC_MAX_FILES];
+		for (int k = 0; k < cfg->ndbc; k++)
+			paths[k] = cfg->dbc_paths[k];
+		rc = cd_dbc_load_files(&L->dbc, paths, (unsigned)cfg->ndbc, derr, sizeof derr);
+	}
 	if (rc)
 		return fail(err, errlen, rc, "%s", derr);
 
@@ -141,7 +146,7 @@ int cdd_loop_init(cdd_loop *L, const cdd_config *cfg, const cd_model *model, boo
 			if (!cd_dbc_find_message(&L->dbc, cfg->bus[b].msg[m].name)) {
 				rc = fail(err, errlen, -EINVAL,
 					  "%s:%d: key 'buses[%d].messages': expected a message of %s, got '%s'",
-					  cfg->path, cfg->bus[b].msg[m].line, b, cfg->dbc_path,
+					  cfg->path, cfg->bus[b].msg[m].line, b, L->dbc.source,
 					  cfg->bus[b].msg[m].name);
 				goto fail_dbc;
 			}

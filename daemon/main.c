@@ -531,7 +531,9 @@ int main(int argc, char **argv)
 	cdd_config_warn_model(&cfg, model, L.ws);
 	/* What the DBC reader read its own way (it changes decoding). */
 	for (uint32_t w = 0; w < L.dbc.n_warnings; w++)
-		cdd_config_warn(&cfg, "%s:%u: %s%s", cfg.dbc_path, L.dbc.warnings[w].line, L.dbc.warnings[w].text,
+		cdd_config_warn(&cfg, "%s:%u: %s%s",
+				L.dbc.warnings[w].source ? L.dbc.warnings[w].source : cfg.dbc_path,
+				L.dbc.warnings[w].line, L.dbc.warnings[w].text,
 				L.dbc.warnings[w].count > 1 ? " (and more like it)" : "");
 	if (!quiet || check) {
 		fputs(report, stderr);

@@ -2180,10 +2180,23 @@ int cd_dbc_load(cd_dbc *db, const char *path, char *err, size_t errsz)
 	return cd_dbc_load_flags(db, path, 0, err, errsz);
 }
 
+/* What a merged database owns besides its arrays: the parts' pools. */
+typedef struct merged_parts {
+	unsigned n;
+	char    *pool[CD_DBC_MAX_FILES];
+	char     source[CD_DBC_MAX_FILES][256];
+} merged_parts;
+
 void cd_dbc_free(cd_dbc *db)
 {
 	if (!db)
 		return;
+	if (db->merged) {
+		merged_parts *mp = db->merged;
+		for (unsigned k = 0; k < mp->n; k++)
+			free(mp->pool[k]);
+		free(mp);
+	}
 	free(db->messages);
 	free(db->signals);
 	free(db->mux_ranges);
@@ -2237,4 +2250,107 @@ const cd_dbc_signal *cd_dbc_find_signal(const cd_dbc *db, const cd_dbc_message *
 		if (strcmp(s[k].name, name) == 0)
 			return &s[k];
 	return NULL;
+}
+
+/* ----------------------------------------------------------------- merge */
+
+static int msg_cmp(const void *a, const void *b)
+{
+	const cd_dbc_message *x = a, *y = b;
+	if (x->ext != y->ext)
+		return x->ext ? 1 : -1;
+	return x->id < y->id ? -1 : x->id > y->id;
+}
+
+int cd_dbc_load_files(cd_dbc *db, const char *const *paths, unsigned n, char *err, size_t errsz)
+{
+	memset(db, 0, sizeof *db);
+	if (n == 1)
+		return cd_dbc_load(db, paths[0], err, errsz);
+	if (n == 0 || n > CD_DBC_MAX_FILES) {
+		if (errsz)
+			snprintf(err, errsz, "expected 1..%d DBC files, got %u", CD_DBC_MAX_FILES, n);
+		return -EINVAL;
+	}
+	cd_dbc part[CD_DBC_MAX_FILES];
+	memset(part, 0, sizeof part);
+	int rc = 0;
+	for (unsigned k = 0; k < n; k++)
+		if ((rc = cd_dbc_load(&part[k], paths[k], err, errsz)))
+			goto out;
+	merged_parts *mp = calloc(1, sizeof *mp);
+	size_t nm = 0, ns = 0, nr = 0, no = 0, nl = 0, nw = 0;
+	for (unsigned k = 0; k < n; k++) {
+		nm += part[k].n_messages, ns += part[k].n_signals, nr += part[k].n_mux_ranges;
+		no += part[k].n_mux_order, nl += part[k].n_labels, nw += part[k].n_warnings;
+	}
+	db->messages = calloc(nm ? nm : 1, sizeof *db->messages);
+	db->signals = calloc(ns ? ns : 1, sizeof *db->signals);
+	db->mux_ranges = calloc(nr ? nr : 1, sizeof *db->mux_ranges);
+	db->mux_order = calloc(no ? no : 1, sizeof *db->mux_order);
+	db->labels = calloc(nl ? nl : 1, sizeof *db->labels);
+	db->warnings = calloc(nw ? nw : 1, sizeof *db->warnings);
+	if (!mp || !db->messages || !db->signals || !db->mux_ranges || !db->mux_order || !db->labels ||
+	    !db->warnings) {
+		free(mp);
+		cd_dbc_free(db);
+		rc = -ENOMEM;
+		goto out;
+	}
+	db->merged = mp;
+	size_t o = 0;
+	for (unsigned k = 0; k < n; k++) {
+		cd_dbc *p = &part[k];
+		snprintf(mp->source[k], sizeof mp->source[k], "%s", p->source);
+		o += (size_t)snprintf(db->source + (o < sizeof db->source ? o : sizeof db->source - 1),
+		                      o < sizeof db->source ? sizeof db->source - o : 1, "%s%s", k ? ", " : "",
+		                      p->source);
+		/* Its strings stay where they are: the pointers into them hold. */
+		mp->pool[mp->n++] = p->strings;
+		p->strings = NULL;
+		for (uint32_t i = 0; i < p->n_messages; i++) {
+			cd_dbc_message *m = &db->messages[db->n_messages++];
+			*m = p->messages[i];
+			m->first_signal += db->n_signals;
+			m->order_first += db->n_mux_order;
+			m->source = mp->source[k];
+		}
+		for (uint32_t i = 0; i < p->n_signals; i++) {
+			cd_dbc_signal *g = &db->signals[db->n_signals + i];
+			*g = p->signals[i];
+			g->mux_first += db->n_mux_ranges;
+			g->first_label += db->n_labels;
+		}
+		db->n_signals += p->n_signals;
+		memcpy(db->mux_ranges + db->n_mux_ranges, p->mux_ranges, p->n_mux_ranges * sizeof *p->mux_ranges);
+		db->n_mux_ranges += p->n_mux_ranges;
+		memcpy(db->mux_order + db->n_mux_order, p->mux_order, p->n_mux_order * sizeof *p->mux_order);
+		db->n_mux_order += p->n_mux_order;
+		memcpy(db->labels + db->n_labels, p->labels, p->n_labels * sizeof *p->labels);
+		db->n_labels += p->n_labels;
+		for (uint32_t i = 0; i < p->n_warnings; i++) {
+			db->warnings[db->n_warnings] = p->warnings[i];
+			db->warnings[db->n_warnings++].source = mp->source[k];
+		}
+	}
+	/* One identifier, one name, across the files. */
+	for (uint32_t a = 0; a < db->n_messages; a++)
+		for (uint32_t b = a + 1; b < db->n_messages; b++) {
+			const cd_dbc_message *x = &db->messages[a], *y = &db->messages[b];
+			bool same_id = x->id == y->id && x->ext == y->ext;
+			if (same_id || !strcmp(x->name, y->name)) {
+				if (errsz)
+					snprintf(err, errsz, "%s:%u: message '%s' (id 0x%X): already in %s:%u as '%s' (%s)",
+					         y->source, y->line, y->name, y->id, x->source, x->line, x->name,
+					         same_id ? "the same identifier" : "the same name");
+				cd_dbc_free(db);
+				rc = -EINVAL;
+				goto out;
+			}
+		}
+	qsort(db->messages, db->n_messages, sizeof *db->messages, msg_cmp);
+out:
+	for (unsigned k = 0; k < n; k++)
+		cd_dbc_free(&part[k]);
+	return rc;
 }

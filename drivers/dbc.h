@@ -157,12 +157,15 @@ typedef struct cd_dbc_message {
 	uint32_t n_order;      /*   ..+n_order-1] (signals that can be decoded, parents first) */
 	uint32_t line;
 	const char *long_name; /* never NULL */
+	const char *source;    /* merged files: the one it was read from (NULL: db->source);
+	                          cd_dbc_msg_source says which */
 	char     name[CD_DBC_NAME_MAX];
 	char     sender[CD_DBC_NAME_MAX];
 } cd_dbc_message;
 
 /* Something read as cantools reads it that changes decoding; one per kind. */
 typedef struct cd_dbc_warning {
+	const char *source;  /* merged files: the file (NULL: db->source) */
 	uint32_t line;       /* first occurrence */
 	uint32_t count;      /* occurrences in the file */
 	char     text[200];
@@ -182,7 +185,8 @@ typedef struct cd_dbc {
 	cd_dbc_warning *warnings;
 	uint32_t        n_warnings;
 	char           *strings;   /* pool behind every const char * above */
-	char            source[256]; /* file name used in messages */
+	void           *merged;    /* cd_dbc_merge: the parts' pools and names it owns */
+	char            source[256]; /* file name used in messages (merged: the names, comma-separated) */
 } cd_dbc;
 
 /* Reads and parses a DBC file in strict mode.  On success returns 0 and *db
@@ -216,6 +220,21 @@ int cd_dbc_parse(cd_dbc *db, const char *text, size_t len, const char *source,
 /* As cd_dbc_parse with flags (CD_DBC_LENIENT). */
 int cd_dbc_parse_flags(cd_dbc *db, const char *text, size_t len, const char *source,
                        unsigned flags, char *err, size_t errsz);
+
+/* Several DBC files as one (a configuration's `dbc:` list: a robot of
+ * devices from several vendors, each with its DBC unmodified): each is
+ * loaded (strict, errors with its own file and line), then their messages
+ * are merged; a message identifier or name in two files is refused
+ * ("B:LINE: message 'X' (id 0x..): already in A:LINE as 'Y'").  One file
+ * is cd_dbc_load.  Returns as cd_dbc_load. */
+#define CD_DBC_MAX_FILES 8
+int cd_dbc_load_files(cd_dbc *db, const char *const *paths, unsigned n, char *err, size_t errsz);
+
+/* The file message m was read from (its lines are that file's). */
+static inline const char *cd_dbc_msg_source(const cd_dbc *db, const cd_dbc_message *m)
+{
+	return m->source ? m->source : db->source;
+}
 
 /* Releases what load/parse allocated; *db becomes empty.  Safe on an empty or
  * zeroed cd_dbc. */

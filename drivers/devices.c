@@ -355,7 +355,7 @@ static int resolve(cd_devset *ds, const cd_sig_cfg *c, int q, bool need_age, con
 		return cfgerr(err, errsz,
 		              "%s: %s: signal '%s' of message '%s' is never decoded (%s: "
 		              "see contactd-dbc show)",
-		              dev, field, c->signal, c->message, ds->db->source);
+		              dev, field, c->signal, c->message, cd_dbc_msg_source(ds->db, m));
 	if (q == SIG_COUNTER || q == SIG_STATUS) {
 		if (s->val_type != CD_VAL_INT || s->mux != CD_MUX_NONE)
 			return cfgerr(err, errsz, "%s: %s: %s '%s' must be a plain integer signal", dev,
@@ -370,7 +370,7 @@ static int resolve(cd_devset *ds, const cd_sig_cfg *c, int q, bool need_age, con
 			return cfgerr(err, errsz,
 			              "%s: %s: %s:%u: signal '%s' of message '%s' has unit '%s', which is not "
 			              "%s contactd converts; expected one of: %s",
-			              dev, field, ds->db->source, s->line, c->signal, c->message, s->unit,
+			              dev, field, cd_dbc_msg_source(ds->db, m), s->line, c->signal, c->message, s->unit,
 			              what[q], cd_unit_list((cd_quantity)q, list, sizeof list));
 		}
 	}
@@ -599,6 +599,14 @@ static int joint_init(cd_devset *ds, dev_head *d, const void *cfg, unsigned i, c
 	    (c->chk.pv_tolerance > 0 && c->chk.pv_window_ns <= 0))
 		return cfgerr(err, errsz,
 		              "%s: position/velocity check needs a tolerance >= 0 and a window > 0", c->name);
+	if (!isfinite(c->gear) || c->gear < 0)
+		return cfgerr(err, errsz, "%s: gear ratio must be finite and > 0 (0: none)", c->name);
+	if (c->gear > 0 && c->gear != 1) {
+		/* Converted once: the SI factors carry the gear. */
+		J->r[0].si /= c->gear;
+		J->r[1].si /= c->gear;
+		J->r[2].si *= c->gear;
+	}
 	if (!isfinite(c->chk.accel_limit) || c->chk.accel_limit < 0)
 		return cfgerr(err, errsz, "%s: accel_limit must be >= 0 (0: off)", c->name);
 	if (c->chk.pv_period_ns < 0)

@@ -137,6 +137,9 @@ typedef struct cd_joint_config {
 	cd_dev_checks chk;               /* saturation: velocity and torque */
 	int64_t       window_ns;         /* signals in several messages: a sample's parts arrive
 	                                    within this (the sender's period); 0: taken one by one */
+	double        gear;              /* a motor-side drive behind a gear of this ratio: the joint's
+	                                    angle and velocity are the motor's / gear, its torque the
+	                                    motor's x gear (0 or 1: the signals are the joint's) */
 } cd_joint_config;
 
 typedef struct cd_ft_config {
