@@ -18,8 +18,10 @@ model:
   #            usual F/T convention) | sensor_on_tool
   #   rotation_rpy: device frame in the sensor-joint frame (roll, pitch, yaw, rad)
   sensors:
-    # A Robotous RFT under the base (its own frame: the base's), an ATI F/T at
-    # the flange (its frame turned as the reference rig's flange sensor).
+    # An ATI F/T under the base, a Robotous RFT at the flange (its frame turned
+    # as the reference rig's flange sensor). Not the other way round: the
+    # RFT's CAN scale (torque / 2000 in 16 bits) ends at 16.4 N m, and the
+    # arm's own weight puts tens of N m on a base sensor (docs/devices.md).
     - name: base_ft
       joint: base_ft_joint
       kind: ft6
@@ -125,17 +127,17 @@ payloads:
 # ---------------------------------------------------------------------------
 # Daemon sections: the reference arm built from devices one can buy
 # (docs/devices.md, "rig_cots"): seven CiA 402 drives on two classic CAN buses
-# at 1 Mbit/s, contactd their NMT master and SYNC producer at 1 kHz; a Robotous
-# RFT under the base on can0, an ATI F/T (CAN OEM board) at the flange on can1.
-# The drives' part (messages, canopen:, joints) is what contactd-canopen made
-# from their EDS and rig_cots/drives_can*.canopen.yaml.
+# at 1 Mbit/s, contactd their NMT master and SYNC producer at 1 kHz; an ATI
+# F/T (CAN OEM board) under the base on can0, a Robotous RFT at the flange on
+# can1. The drives' part (messages, canopen:, joints) is what contactd-canopen
+# made from their EDS and rig_cots/drives_can*.canopen.yaml.
 
-dbc: [rig_cots/drives_can0.dbc, rig_cots/drives_can1.dbc, profiles/robotous_rft/robotous_rft.dbc,
-      profiles/ati_ft_can/ati_ft_can.dbc]
+dbc: [rig_cots/drives_can0.dbc, rig_cots/drives_can1.dbc, profiles/ati_ft_can/ati_ft_can.dbc,
+      profiles/robotous_rft/robotous_rft.dbc]
 
 buses:
-  # can0: SYNC, drives 1-3 (one 8-byte TPDO each per SYNC), the base's RFT
-  # streaming its 16-byte packet in two frames at 1 kHz: about 75 % worst case.
+  # can0: SYNC, drives 1-4 (one 8-byte TPDO each per SYNC), the base's ATI
+  # polled every other millisecond (the request and its two answer frames).
   - name: can0
     iface: vcan0
     bitrate: 1000000
@@ -146,6 +148,32 @@ buses:
       N2_TPDO2: 100
       N3_TPDO1: {rate_hz: 1000, on_sync: true}
       N3_TPDO2: 100
+      N4_TPDO1: {rate_hz: 1000, on_sync: true}
+      N4_TPDO2: 100
+      ATI_FT_GAGES_A: 500
+      ATI_FT_GAGES_B: 500
+    canopen:
+      role: master
+      nodes:
+        - {id: 1, device: panda_joint1, heartbeat_ms: 100}
+        - {id: 2, device: panda_joint2, heartbeat_ms: 100}
+        - {id: 3, device: panda_joint3, heartbeat_ms: 100}
+        - {id: 4, device: panda_joint4, heartbeat_ms: 100}
+    transmit:
+      # Read gage data (opcode 0 to base 0x7F): the board answers with two frames.
+      - {name: ati_poll, id: 0x7F0, data: [], every_ticks: 2}
+  # can1: SYNC, drives 5-7, the flange's RFT streaming its 16-byte packet in
+  # two frames at 1 kHz.
+  - name: can1
+    iface: vcan1
+    bitrate: 1000000
+    messages:
+      N5_TPDO1: {rate_hz: 1000, on_sync: true}
+      N5_TPDO2: 100
+      N6_TPDO1: {rate_hz: 1000, on_sync: true}
+      N6_TPDO2: 100
+      N7_TPDO1: {rate_hz: 1000, on_sync: true}
+      N7_TPDO2: 100
       RFT_OUT_1: 1000
       RFT_OUT_2: 1000
     packets:
@@ -153,45 +181,19 @@ buses:
     canopen:
       role: master
       nodes:
-        - {id: 1, device: panda_joint1, heartbeat_ms: 100}
-        - {id: 2, device: panda_joint2, heartbeat_ms: 100}
-        - {id: 3, device: panda_joint3, heartbeat_ms: 100}
+        - {id: 5, device: panda_joint5, heartbeat_ms: 100}
+        - {id: 6, device: panda_joint6, heartbeat_ms: 100}
+        - {id: 7, device: panda_joint7, heartbeat_ms: 100}
     transmit:
       # The RFT streams only after its start command, which it forgets when
       # powered off: at start, and whenever it falls silent (every 100 ms
       # while it stays so).
       - {name: rft_start, id: 0x64, data: [0x0B, 0, 0, 0, 0, 0, 0, 0], on: [start, reopen, silence],
-         device: base_ft, retry_ms: 100}
-  # can1: SYNC, drives 4-7, the flange's ATI polled every other millisecond
-  # (request and its two answer frames): about 78 % worst case.
-  - name: can1
-    iface: vcan1
-    bitrate: 1000000
-    messages:
-      N4_TPDO1: {rate_hz: 1000, on_sync: true}
-      N4_TPDO2: 100
-      N5_TPDO1: {rate_hz: 1000, on_sync: true}
-      N5_TPDO2: 100
-      N6_TPDO1: {rate_hz: 1000, on_sync: true}
-      N6_TPDO2: 100
-      N7_TPDO1: {rate_hz: 1000, on_sync: true}
-      N7_TPDO2: 100
-      ATI_FT_GAGES_A: 500
-      ATI_FT_GAGES_B: 500
-    canopen:
-      role: master
-      nodes:
-        - {id: 4, device: panda_joint4, heartbeat_ms: 100}
-        - {id: 5, device: panda_joint5, heartbeat_ms: 100}
-        - {id: 6, device: panda_joint6, heartbeat_ms: 100}
-        - {id: 7, device: panda_joint7, heartbeat_ms: 100}
-    transmit:
-      # Read gage data (opcode 0 to base 0x7F): the board answers with two frames.
-      - {name: ati_poll, id: 0x7F0, data: [], every_ticks: 2}
+         device: ee_ft, retry_ms: 100}
 
 # Devices. Every sample is held until the next one with its age (the loop runs
 # at the SYNC, 1 kHz; the ATI gives one sample per 2 ms): max_age_us 2500 is
-# two SYNC periods and a half for the drives, 4500 for the ATI.
+# two SYNC periods and a half for the drives and the RFT, 4500 for the ATI.
 devices:
   joints:
     - {name: panda_joint1, position: N1_TPDO1.N1_POSITION_ACTUAL_VALUE,
@@ -216,27 +218,10 @@ devices:
        velocity: N7_TPDO1.N7_VL_VELOCITY_ACTUAL_VALUE, torque: N7_TPDO1.N7_TORQUE_ACTUAL_VALUE,
        max_age_us: 2500, status: N7_TPDO2.N7_STATUSWORD, fault_bits: 0x8}
   ft:
-    # The RFT reports N and N m (its DBC scales the counts): the calibration is
-    # the identity.
-    - name: base_ft
-      gauges: [RFT_FT_PACKET.RFT_FX, RFT_FT_PACKET.RFT_FY, RFT_FT_PACKET.RFT_FZ,
-               RFT_FT_PACKET.RFT_TX, RFT_FT_PACKET.RFT_TY, RFT_FT_PACKET.RFT_TZ]
-      calibration:
-        - [1, 0, 0, 0, 0, 0]
-        - [0, 1, 0, 0, 0, 0]
-        - [0, 0, 1, 0, 0, 0]
-        - [0, 0, 0, 1, 0, 0]
-        - [0, 0, 0, 0, 1, 0]
-        - [0, 0, 0, 0, 0, 1]
-      bias: [0, 0, 0, 0, 0, 0]
-      max_age_us: 2500
-      status: RFT_FT_PACKET.RFT_OVERLOAD
-      fault_bits: 0x3F
-      stuck_ms: 20
     # The ATI sends raw 16-bit gages: its calibration matrix (the board's, read
     # with opcode 2) makes them a wrench. Gages 0, 2, 4 come in the first
     # answer frame with the status, 1, 3, 5 in the second.
-    - name: ee_ft
+    - name: base_ft
       gauges: [ATI_FT_GAGES_A.ATI_G0, ATI_FT_GAGES_B.ATI_G1, ATI_FT_GAGES_A.ATI_G2,
                ATI_FT_GAGES_B.ATI_G3, ATI_FT_GAGES_A.ATI_G4, ATI_FT_GAGES_B.ATI_G5]
       calibration:
@@ -252,6 +237,23 @@ devices:
       status: ATI_FT_GAGES_A.ATI_STATUS
       fault_bits: 0x18FE
       saturation_margin: 30
+      stuck_ms: 20
+    # The RFT reports N and N m (its DBC scales the counts): the calibration is
+    # the identity.
+    - name: ee_ft
+      gauges: [RFT_FT_PACKET.RFT_FX, RFT_FT_PACKET.RFT_FY, RFT_FT_PACKET.RFT_FZ,
+               RFT_FT_PACKET.RFT_TX, RFT_FT_PACKET.RFT_TY, RFT_FT_PACKET.RFT_TZ]
+      calibration:
+        - [1, 0, 0, 0, 0, 0]
+        - [0, 1, 0, 0, 0, 0]
+        - [0, 0, 1, 0, 0, 0]
+        - [0, 0, 0, 1, 0, 0]
+        - [0, 0, 0, 0, 1, 0]
+        - [0, 0, 0, 0, 0, 1]
+      bias: [0, 0, 0, 0, 0, 0]
+      max_age_us: 2500
+      status: RFT_FT_PACKET.RFT_OVERLOAD
+      fault_bits: 0x3F
       stuck_ms: 20
 
 ft_bias:

@@ -35,3 +35,13 @@ nodes:
     velocity: {object: 0x6044, unit: rpm, gear: 100}
     torque: {object: 0x6077, gear: 100}
     status: {object: 0x6041, fault_bits: 0x0008}
+  - id: 4
+    device: panda_joint4
+    heartbeat_ms: 100
+    tpdo:
+      - {pdo: 1, transmission: sync, objects: [0x6064, 0x6044, 0x6077]}
+      - {pdo: 2, transmission: event, inhibit_ms: 10, objects: [0x6041]}
+    position: {object: 0x6064, counts_per_rev: 524288, gear: 100}
+    velocity: {object: 0x6044, unit: rpm, gear: 100}
+    torque: {object: 0x6077, gear: 100}
+    status: {object: 0x6041, fault_bits: 0x0008}

@@ -5,16 +5,6 @@ eds: ../profiles/cia402/e35.eds
 bus: {name: can1, iface: vcan1, bitrate: 1000000, sync_hz: 1000, role: master}
 max_age_us: 2500
 nodes:
-  - id: 4
-    device: panda_joint4
-    heartbeat_ms: 100
-    tpdo:
-      - {pdo: 1, transmission: sync, objects: [0x6064, 0x6044, 0x6077]}
-      - {pdo: 2, transmission: event, inhibit_ms: 10, objects: [0x6041]}
-    position: {object: 0x6064, counts_per_rev: 524288, gear: 100}
-    velocity: {object: 0x6044, unit: rpm, gear: 100}
-    torque: {object: 0x6077, gear: 100}
-    status: {object: 0x6041, fault_bits: 0x0008}
   - id: 5
     device: panda_joint5
     heartbeat_ms: 100

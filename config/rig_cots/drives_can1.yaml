@@ -6,8 +6,6 @@ buses:
   iface: vcan1
   bitrate: 1000000
   messages:
-    N4_TPDO1: {rate_hz: 1000.0, on_sync: true}
-    N4_TPDO2: {rate_hz: 100.0}
     N5_TPDO1: {rate_hz: 1000.0, on_sync: true}
     N5_TPDO2: {rate_hz: 100.0}
     N6_TPDO1: {rate_hz: 1000.0, on_sync: true}
@@ -17,14 +15,11 @@ buses:
   canopen:
     role: master
     nodes:
-    - {id: 4, device: panda_joint4, heartbeat_ms: 100}
     - {id: 5, device: panda_joint5, heartbeat_ms: 100}
     - {id: 6, device: panda_joint6, heartbeat_ms: 100}
     - {id: 7, device: panda_joint7, heartbeat_ms: 100}
 devices:
   joints:
-  - {name: panda_joint4, position: N4_TPDO1.N4_POSITION_ACTUAL_VALUE, velocity: N4_TPDO1.N4_VL_VELOCITY_ACTUAL_VALUE,
-    torque: N4_TPDO1.N4_TORQUE_ACTUAL_VALUE, max_age_us: 2500, status: N4_TPDO2.N4_STATUSWORD, fault_bits: 8}
   - {name: panda_joint5, position: N5_TPDO1.N5_POSITION_ACTUAL_VALUE, velocity: N5_TPDO1.N5_VL_VELOCITY_ACTUAL_VALUE,
     torque: N5_TPDO1.N5_TORQUE_ACTUAL_VALUE, max_age_us: 2500, status: N5_TPDO2.N5_STATUSWORD, fault_bits: 8}
   - {name: panda_joint6, position: N6_TPDO1.N6_POSITION_ACTUAL_VALUE, velocity: N6_TPDO1.N6_VL_VELOCITY_ACTUAL_VALUE,

@@ -71,7 +71,7 @@ int main(int argc, char** argv) {
     if (int e = mkdirs(out)) { fprintf(stderr, "contactd-sim: %s: %s\n", out.c_str(), strerror(-e)); return 1; }
     sim::Simulator s(sc);
     std::unique_ptr<sim::CanOut> co;
-    if (can) co.reset(new sim::CanOut(sc.rig, s.nominal()));
+    if (can) co.reset(new sim::CanOut(sc.rig, s.nominal(), sc.rate_hz));
     auto open = [&](const char* name) {
       std::string p = out + "/" + name;
       FILE* f = fopen(p.c_str(), "w");
@@ -96,6 +96,11 @@ int main(int argc, char** argv) {
         co->tick(t, lines);
         fputs(lines.c_str(), fc);
       }
+    }
+    if (fc) {
+      lines.clear();
+      co->finish(lines);
+      fputs(lines.c_str(), fc);
     }
     bool bad = ferror(ft) || (fs && ferror(fs)) || (fc && ferror(fc));
     fclose(ft);

@@ -19,8 +19,9 @@ true contact explains are false positives. The joint check's false flags:
 messages localized on the true link that still carry link_mismatch (the
 check contradicting a right localization), counted per contact and in total.
 
-Ticks: contactd's tick k_daemon maps to the simulator's tick k = k_daemon +
-OFFSET. Offline (contactd --replay) the daemon's tick 0 is the log's first
+Ticks: contactd's tick k_daemon maps to the simulator's tick k = k_daemon *
+SCALE + OFFSET, SCALE the simulator's rate over the daemon's (observer.rate_hz
+of --config; 1 on the reference rig, 8 on rig_cots). Offline (contactd --replay) the daemon's tick 0 is the log's first
 frame, so OFFSET is 0. Live, the daemon counts from its own start: the demo
 passes OFFSET = (sim tick at which the offline run reached RUNNING) - (live
 tick at which the live run reached RUNNING), good to about a tick.
@@ -37,6 +38,9 @@ sys.path.insert(0, os.path.join(REPO, "build", "gen", "python"))
 
 import lcm  # noqa: E402
 from contactd import contacts_t, status_t  # noqa: E402
+
+
+LOOP_RATE = 0.0
 
 
 def thresholds(config):
@@ -58,6 +62,8 @@ def thresholds(config):
                 on[seg] = (float(v.get("force_on", default[0])), float(v.get("moment_on", default[1])))
         ch = (doc.get("lcm") or {}).get("channels") or {}
         names = {k: ch.get(k, v) for k, v in names.items()}
+        global LOOP_RATE
+        LOOP_RATE = float((doc.get("observer") or {}).get("rate_hz", 0) or 0)
         model = doc.get("model") or {}
         u = model.get("urdf")
         if u:
@@ -172,6 +178,9 @@ def main():
     with open(os.path.join(a.scenario, "meta.json")) as fh:
         meta = json.load(fh)
     forces = {f["name"]: dict(f) for f in meta.get("forces", [])}
+    sim_rate = float(meta.get("rate_hz", 8000))
+    scale = int(round(sim_rate / LOOP_RATE)) if LOOP_RATE > 0 else 1
+    tick_us = 1e6 / sim_rate
     truth = {}              # name -> {k: (point, |f|)}
     rows_by_k = {}          # k -> (q, segment wrenches) of the ticks with a contact
     for line in open(os.path.join(a.scenario, "truth.jsonl")):
@@ -233,7 +242,7 @@ def main():
                 n_chk, n_flag = e["checked"].get(c.link, (0, 0))
                 e["checked"][c.link] = (n_chk + 1, n_flag + (1 if c.flags & 8 else 0))
             if c.flags & 1:
-                e["samples"].append((m.tick + a.offset, list(c.point_base)))
+                e["samples"].append((m.tick * scale + a.offset, list(c.point_base)))
     log.close()
 
     used = set()
@@ -241,7 +250,7 @@ def main():
     for name, f in forces.items():
         cands = [e for key, e in sorted(eps.items(), key=lambda kv: kv[0][1])
                  if e["segment"] == f["segment"] and key not in used and f["k_start"] is not None
-                 and f["k_start"] - 100 <= e["onset"] + a.offset <= f["k_end"]]
+                 and f["k_start"] - 100 <= e["onset"] * scale + a.offset <= f["k_end"]]
         row = {"contact": name, "segment": f["segment"], "true_link": f["link"], "threshold_N": f["threshold"][0],
                "threshold_Nm": f["threshold"][1], "k_threshold": f["k_threshold"], "k_start": f["k_start"],
                "true_max_force_N": f["max_force"], "found": bool(cands)}
@@ -254,7 +263,7 @@ def main():
                 t = truth[name].get(k)
                 if t:
                     errs.append(1e3 * math.sqrt(sum((x - y) ** 2 for x, y in zip(p, t[0]))))
-            k_on = e["onset"] + a.offset
+            k_on = e["onset"] * scale + a.offset
             chk, flg = e["checked"].get(f["link"], (0, 0))
             row.update({
                 "checked_on_true_link": chk, "false_flags": flg,
@@ -263,12 +272,15 @@ def main():
                 "onset_tick_sim": k_on,
                 "delay_ticks_from_threshold": (k_on - f["k_threshold"]) if f["k_threshold"] is not None else None,
                 "delay_ticks_from_start": k_on - f["k_start"],
+                "delay_ms_from_threshold": (k_on - f["k_threshold"]) * tick_us * 1e-3
+                if f["k_threshold"] is not None else None,
+                "delay_ms_from_start": (k_on - f["k_start"]) * tick_us * 1e-3,
                 "localized_messages": len(e["samples"]),
                 "point_error_mm_median": pct(errs, 0.5), "point_error_mm_p90": pct(errs, 0.9),
                 "point_error_mm_max": max(errs) if errs else None,
             })
         rows.append(row)
-    false_pos = [{"segment": e["segment"], "onset_tick_sim": e["onset"] + a.offset,
+    false_pos = [{"segment": e["segment"], "onset_tick_sim": e["onset"] * scale + a.offset,
                   "links": sorted(e["links"])} for key, e in eps.items() if key not in used]
 
     health = live_health(a.log, a.timing, ch["status"]) if a.timing else None
@@ -304,12 +316,14 @@ def main():
             ",".join(r["flags"]) or "-"))
     chk = sum(r.get("checked_on_true_link", 0) for r in rows)
     ff = sum(r.get("false_flags", 0) for r in rows)
-    print("  * detection delay in ticks (125 us) from the true segment wrench exceeding force_on or moment_on")
+    print("  * detection delay in simulator ticks (%g us) from the true segment wrench exceeding force_on or moment_on"
+          % tick_us)
     print("  ** from the true force's first tick; err = median point error over the localized ticks")
     print(f"  false positives: {len(false_pos)}" + ("" if not false_pos else " " + json.dumps(false_pos)))
     print(f"  false flags: {ff} of {chk} joint-checked messages on the true link carry link_mismatch")
     found = sum(r["found"] for r in rows)
-    print(f"  {found} of {len(rows)} contacts found, {nmsg} contacts messages, tick offset {a.offset}")
+    print(f"  {found} of {len(rows)} contacts found, {nmsg} contacts messages, tick offset {a.offset}"
+          + (f", {scale} simulator ticks per contactd tick" if scale != 1 else ""))
     if a.json:
         with open(a.json, "w") as fh:
             json.dump({"label": a.label, "offset": a.offset, "health": health, "contacts": rows, "false_positives": false_pos,
