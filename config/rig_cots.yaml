@@ -188,7 +188,7 @@ buses:
       # The RFT streams only after its start command, which it forgets when
       # powered off: at start, and whenever it falls silent (every 100 ms
       # while it stays so).
-      - {name: rft_start, id: 0x64, data: [0x0B, 0, 0, 0, 0, 0, 0, 0], on: [start, reopen, silence],
+      - {name: rft_start, id: 0x64, data: [0x0B, 0, 0, 0, 0, 0, 0, 0], when: [start, reopen, silence],
          device: ee_ft, retry_ms: 100}
 
 # Devices. Every sample is held until the next one with its age (the loop runs

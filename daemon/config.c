@@ -266,7 +266,7 @@ static int parse_bytes(cdd_yaml *y, yaml_node_t *v, const char *p, int max, uint
 
 static int parse_transmit(cdd_yaml *y, yaml_node_t *v, const char *path, cdd_bus_cfg *bc)
 {
-	static const char *const keys[] = { "name", "id", "ext", "rtr", "len", "data", "on", "device",
+	static const char *const keys[] = { "name", "id", "ext", "rtr", "len", "data", "when", "device",
 		"retry_ms", "every_ticks", "rate_hz", NULL };
 	static const char *const events[] = { "start", "reopen", "boot", "silence", NULL };
 	int len = cdd_yaml_seq_len(v);
@@ -333,8 +333,8 @@ static int parse_transmit(cdd_yaml *y, yaml_node_t *v, const char *path, cdd_bus
 				return cdd_yaml_error(y, ln, pk, "expected no len with data (its length is the data's), got one");
 			}
 		}
-		if ((x = cdd_yaml_get(y, t, "on"))) {
-			snprintf(pk, sizeof pk, "%s.on", tp);
+		if ((x = cdd_yaml_get(y, t, "when"))) {
+			snprintf(pk, sizeof pk, "%s.when", tp);
 			int ne = cdd_yaml_seq_len(x);
 			if (ne < 1)
 				return cdd_yaml_error(y, x, pk, "expected a list of start | reopen | boot | silence, got %s",
@@ -360,7 +360,7 @@ static int parse_transmit(cdd_yaml *y, yaml_node_t *v, const char *path, cdd_bus
 		if ((x = cdd_yaml_get(y, t, "retry_ms"))) {
 			snprintf(pk, sizeof pk, "%s.retry_ms", tp);
 			if (!(tx->on & CDD_TX_SILENCE))
-				return cdd_yaml_error(y, x, pk, "expected retry_ms only with on: [silence], got it without");
+				return cdd_yaml_error(y, x, pk, "expected retry_ms only with when: [silence], got it without");
 			if (cdd_yaml_double(y, x, pk, 1, 60000, &tx->retry_ms))
 				return -EINVAL;
 		}
@@ -379,7 +379,7 @@ static int parse_transmit(cdd_yaml *y, yaml_node_t *v, const char *path, cdd_bus
 				return -EINVAL;
 		}
 		if (!tx->on && !tx->every_ticks && tx->rate_hz == 0)
-			return cdd_yaml_error(y, t, tp, "expected when to send it (on: [...], every_ticks or rate_hz), got nothing");
+			return cdd_yaml_error(y, t, tp, "expected when to send it (when: [...], every_ticks or rate_hz), got nothing");
 		bc->ntx++;
 	}
 	return 0;

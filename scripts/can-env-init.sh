@@ -21,7 +21,9 @@ mount -t tmpfs shm /dev/shm
 mount -t devpts devpts /dev/pts
 hostname contactd-canenv
 m=/usr/lib/uml/modules/$(uname -r)/kernel
-for k in net/can/can.ko net/can/can-raw.ko drivers/net/can/dev/can-dev.ko drivers/net/can/vcan.ko; do
+# can-bcm: the kernel's cyclic sender, which python-can's periodic sends
+# (the CANopen device simulators' heartbeats) use.
+for k in net/can/can.ko net/can/can-raw.ko net/can/can-bcm.ko drivers/net/can/dev/can-dev.ko drivers/net/can/vcan.ko; do
   insmod "$m/$k" || { echo "can-env: insmod $k failed" >> "$CANENV_DIR/log"; echo 1 > "$CANENV_DIR/status"; halt -f; }
 done
 "$CANENV_REPO/scripts/can-env-inside.sh" "$CANENV_REPO" "$CANENV_DIR" uml >> "$CANENV_DIR/log" 2>&1

@@ -20,7 +20,8 @@ APT_PACKAGES=(
   python3 python3-pip
   chromium                                           # contactd-view's browser test (headless)
 )
-PY_MODULES=(cantools lcm numpy matplotlib mcap)      # import names = PyPI names here
+PY_MODULES=(cantools lcm numpy matplotlib mcap canopen)  # import names = PyPI names here
+                                                     # (canopen: contactd-canopen, the CiA 402 simulator)
 
 missing=()
 for p in "${APT_PACKAGES[@]}"; do

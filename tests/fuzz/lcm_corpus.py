@@ -50,6 +50,8 @@ def status(n):
     m.joint_problem = ["" for _ in range(m.njoints)]
     m.joint_seq_gaps = [0] * m.njoints
     m.joint_seq_repeats = [0] * m.njoints
+    m.joint_torn = [n] * m.njoints
+    m.joint_boots = [1] * m.njoints
     m.nsegments = 2
     m.segment_names = ["base_ft", "ee_ft"]
     m.force_on, m.force_off, m.moment_on, m.moment_off = [20.0, 8.0], [12.0, 5.0], [6.0, 2.0], [4.0, 1.2]

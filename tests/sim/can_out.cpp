@@ -143,7 +143,7 @@ CanOut::CanOut(const Rig& rig, const Model& model, double sim_rate_hz) : sim_rat
             x.f.len = (uint8_t)d.items.size();
             for (size_t i = 0; i < d.items.size() && i < 8; i++) x.f.data[i] = (uint8_t)d.items[i].integer();
           }
-          if (const YNode* on = t.get("on"))
+          if (const YNode* on = t.get("when"))
             for (auto& e : on->items) x.at_start |= e.str() == "start";
           if (const YNode* e = t.get("every_ticks")) x.every = e->integer() * loop_every_;
           if (const YNode* r = t.get("rate_hz")) x.every = every_of(*r, sim_rate_, r->num());

@@ -28,7 +28,7 @@ The mapping (YAML), one per bus:
     - id: 1
       device: panda_joint1       # the joint of the model it is
       heartbeat_ms: 100          # its producer heartbeat (0x1017)
-      tpdo:                      # transmission: sync (every SYNC) | event
+      tpdo:                      # transmission: sync (every SYNC) | event; the others are switched off
         - {pdo: 1, transmission: sync, objects: [0x6064, 0x6044, 0x6077]}
         - {pdo: 2, transmission: event, inhibit_ms: 10, objects: [0x6041]}
       position: {object: 0x6064, counts_per_rev: 524288, gear: 100}
@@ -350,6 +350,20 @@ def cmd_write(a, check_only=False):
                         t.inhibit_time = int(round(pd["inhibit_ms"] * 10))   # 100 us units
                     t.enabled = True
                     t.save()
+                # The TPDOs the mapping does not use send nothing (their EDS
+                # defaults would put frames on the bus no DBC describes).
+                used = {pd["pdo"] for pd in n["pdos"]}
+                for p in range(1, 5):
+                    if p in used:
+                        continue
+                    t = node.tpdo[p]
+                    if check_only:
+                        ok = not t.enabled
+                        print(f"node {n['id']} TPDO{p}: {'off' if ok else 'enabled, but the mapping has none'}")
+                        bad += not ok
+                    elif t.enabled:
+                        t.enabled = False
+                        t.save()
                 if not check_only:
                     hb = int(n["node"].get("heartbeat_ms", 0))
                     node.sdo[0x1017].raw = hb

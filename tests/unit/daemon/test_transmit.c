@@ -42,7 +42,7 @@ static const char *BASE =
     "      role: master\n"
     "      nodes: [{id: 3, device: j1, heartbeat_ms: 100}]\n"
     "    transmit:\n"
-    "      - {name: wake, id: 0x64, data: [0x0B, 0, 0, 0, 0, 0, 0, 0], on: [start, silence], device: j1,\n"
+    "      - {name: wake, id: 0x64, data: [0x0B, 0, 0, 0, 0, 0, 0, 0], when: [start, silence], device: j1,\n"
     "         retry_ms: 50}\n"
     "      - {name: poll, id: 1, rtr: true, len: 8, rate_hz: 500}\n"
     "      - {name: slow, id: 0x65, data: [1], every_ticks: 4}\n"
@@ -176,23 +176,23 @@ static void refused(const char *from, const char *to, const char *want)
 START_TEST(t_refused)
 {
 	const char *slow = "{name: slow, id: 0x65, data: [1], every_ticks: 4}";
-	refused(slow, "{name: sdo, id: 0x603, data: [0x2B, 0x40, 0x60, 0, 0x0F, 0, 0, 0], on: [start]}",
+	refused(slow, "{name: sdo, id: 0x603, data: [0x2B, 0x40, 0x60, 0, 0x0F, 0, 0, 0], when: [start]}",
 		"c.yaml:14: key 'buses[0].transmit 'sdo'': expected a frame that cannot command an actuator "
 		"(docs/safety.md), got id 0x603: a CANopen SDO request");
 	refused(slow, "{name: rpdo, id: 0x203, data: [0x0F, 0], every_ticks: 1}", "got id 0x203: a CANopen RPDO");
-	refused(slow, "{name: stop, id: 0, data: [0x02, 3], on: [start]}",
+	refused(slow, "{name: stop, id: 0, data: [0x02, 3], when: [start]}",
 		"got id 0x0: an NMT command other than start remote node");
-	refused(slow, "{name: cmd, id: 2, data: [0, 0, 0, 0, 0, 0, 0, 0], on: [start]}",
+	refused(slow, "{name: cmd, id: 2, data: [0, 0, 0, 0, 0, 0, 0, 0], when: [start]}",
 		"got id 0x2 = message 'ACTUATOR_CMD' of");
-	refused(slow, "{name: fake, id: 1, data: [1, 2], on: [start]}",
+	refused(slow, "{name: fake, id: 1, data: [1, 2], when: [start]}",
 		"got id 0x1 = message 'SENSOR_DATA' of");
-	refused(slow, "{name: ask, id: 2, rtr: true, len: 8, on: [start]}",
+	refused(slow, "{name: ask, id: 2, rtr: true, len: 8, when: [start]}",
 		"a remote request for a DBC message contactd does not receive");
 	refused("role: master", "role: passive",
 		"key 'buses[0].transmit': expected nothing to send on a bus whose CANopen role is passive, got 3 frames");
 	refused(slow, "{name: slow, id: 0x65, data: [1]}",
-		"c.yaml:14: key 'buses[0].transmit[2]': expected when to send it (on: [...], every_ticks or rate_hz), got nothing");
-	refused(slow, "{name: slow, id: 0x65, data: [1], on: [boot]}",
+		"c.yaml:14: key 'buses[0].transmit[2]': expected when to send it (when: [...], every_ticks or rate_hz), got nothing");
+	refused(slow, "{name: slow, id: 0x65, data: [1], when: [boot]}",
 		"key 'buses[0].transmit[2].device': expected the device whose boot-up or silence sends it, got nothing");
 	refused("device: j1, heartbeat", "device: j9, heartbeat", "key 'buses[0].canopen.nodes[0].device': expected a device of devices:, got 'j9'");
 }

@@ -74,6 +74,14 @@ def status(tick):
     m.last_refused_utime = 1_000_000 + tick * 125 - 5
     m.events_seq = tick // 3
     m.events_coalesced = 0
+    m.bus_tx_frames = [tick, 0, 2 * tick, 0]
+    m.bus_tx_unsent = [0, 0, 1, 0]
+    m.bus_tx_full = [0, 0, 1, 0]
+    m.sensor_torn = [0, 2, 0]
+    m.sensor_boots = [0, 0, 1]
+    m.joint_torn = [0, 1]
+    m.joint_boots = [3, 0]
+    m.held_ticks = tick // 5
     return m
 
 
