@@ -287,14 +287,47 @@ double cd_unit_si(const char *unit, cd_quantity quantity)
 	return 0.0;
 }
 
-/* Messages list the ASCII and cp1252 spellings; the UTF-8 ones are the
- * same units again. */
-static bool utf8_spelling(const char *u)
+/* Messages are read on UTF-8 terminals: they list the ASCII and UTF-8
+ * spellings (the cp1252 ones are the same units in a DBC's bytes). */
+static bool cp1252_spelling(const char *u)
 {
-	for (; *u; u++)
-		if ((unsigned char)*u == 0xC2)
+	for (const unsigned char *p = (const unsigned char *)u; *p; p++)
+		if (*p >= 0x80 && (p == (const unsigned char *)u || p[-1] != 0xC2) && *p != 0xC2)
 			return true;
 	return false;
+}
+
+/* A DBC's unit for a message: as it is when it is UTF-8 (or ASCII), else
+ * its cp1252 bytes of U+00A0..U+00FF as UTF-8, others as '?'. */
+static const char *unit_text(const char *u, char *buf, size_t size)
+{
+	size_t o = 0;
+	bool   utf8 = true;
+	for (const unsigned char *p = (const unsigned char *)u; *p; p++)
+		if (*p >= 0x80) {
+			int n = (*p & 0xE0) == 0xC0 ? 1 : (*p & 0xF0) == 0xE0 ? 2 : (*p & 0xF8) == 0xF0 ? 3 : -1;
+			for (int k = 1; n > 0 && k <= n; k++)
+				if ((p[k] & 0xC0) != 0x80)
+					n = -1;
+			if (n < 0) {
+				utf8 = false;
+				break;
+			}
+			p += n;
+		}
+	if (utf8)
+		return u;
+	for (const unsigned char *p = (const unsigned char *)u; *p && o + 3 < size; p++) {
+		if (*p < 0x80)
+			buf[o++] = (char)*p;
+		else if (*p >= 0xA0) {
+			buf[o++] = (char)(0xC0 | (*p >> 6));
+			buf[o++] = (char)(0x80 | (*p & 0x3F));
+		} else
+			buf[o++] = '?';
+	}
+	buf[o] = '\0';
+	return buf;
 }
 
 const char *cd_unit_list(cd_quantity q, char *buf, size_t size)
@@ -307,7 +340,7 @@ const char *cd_unit_list(cd_quantity q, char *buf, size_t size)
 		return buf;
 	}
 	for (size_t k = 0; k < sizeof units / sizeof units[0] && o < size; k++)
-		if (units[k].q == q && !utf8_spelling(units[k].u)) {
+		if (units[k].q == q && !cp1252_spelling(units[k].u)) {
 			int n = snprintf(buf + o, size - o, "%s%s", o ? ", " : "", units[k].u);
 			if (n < 0)
 				break;
@@ -366,11 +399,12 @@ static int resolve(cd_devset *ds, const cd_sig_cfg *c, int q, bool need_age, con
 		if (r->si == 0.0) {
 			static const char *const what[] = { "an angle", "an angular velocity", "a torque",
 				                            "a force", "a gauge" };
-			char list[400];
+			char list[400], ut[64];
 			return cfgerr(err, errsz,
 			              "%s: %s: %s:%u: signal '%s' of message '%s' has unit '%s', which is not "
 			              "%s contactd converts; expected one of: %s",
-			              dev, field, cd_dbc_msg_source(ds->db, m), s->line, c->signal, c->message, s->unit,
+			              dev, field, cd_dbc_msg_source(ds->db, m), s->line, c->signal, c->message,
+			              unit_text(s->unit, ut, sizeof ut),
 			              what[q], cd_unit_list((cd_quantity)q, list, sizeof list));
 		}
 	}

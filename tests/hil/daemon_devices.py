@@ -377,7 +377,15 @@ def mode_run(mode):
     try:
         note("devices powered on")
         rig.power_on()
-        if mode != "odrive":
+        if mode == "passive":
+            # The mapping stored in the drives earlier (the cots test writes
+            # it over SDO): the drives come up with it.
+            for b in (0, 1):
+                with open(f"config/rig_cots/drives_can{b}.canopen.yaml") as f:
+                    for n in yaml.safe_load(f)["nodes"]:
+                        dr = rig.drives[n["id"] - 1]
+                        dr.store_mapping(n, lambda p, i=n["id"]: {1: 0x180, 2: 0x280, 3: 0x380, 4: 0x480}[p] + i)
+        elif mode != "odrive":
             # The drives' PDO mapping over SDO, from the same files the DBC came from.
             for b in (0, 1):
                 m = f"config/rig_cots/drives_can{b}.canopen.yaml"
@@ -388,6 +396,7 @@ def mode_run(mode):
                                    capture_output=True, text=True)
                 check(r.returncode == 0 and "differs" not in r.stdout,
                       "contactd-canopen check %s: the nodes hold the mapping (%s)" % (m, r.stdout.strip()))
+        if mode != "odrive":
             time.sleep(0.3)
             check(all(dr.node.nmt._state == 127 for dr in rig.drives), "drives pre-operational after power-on")
             check(all(dr.syncs == 0 for dr in rig.drives), "no drive sent process data before its start")

@@ -115,6 +115,32 @@ class Cia402Drive:
         self.hb = None
         self.status_sent = None
 
+    def store_mapping(self, node_cfg, cob_of):
+        """The mapping of one node of a contactd-canopen mapping file, as if
+        written and stored (0x1010) earlier: its TPDOs, the others off, its
+        heartbeat time. cob_of(pdo) is the pdo's COB-ID."""
+        sdo = self.node.sdo
+        used = {}
+        for t in node_cfg.get("tpdo", []):
+            used[int(t["pdo"])] = t
+        for p in range(1, 5):
+            com, mp = sdo[0x1800 + p - 1], sdo[0x1A00 + p - 1]
+            if p not in used:
+                com[1].raw = com[1].raw | 0x80000000
+                continue
+            t = used[p]
+            od = self.node.object_dictionary
+            mp[0].raw = 0
+            objs = [int(x) for x in t["objects"]]
+            for k, idx in enumerate(objs):
+                bits = {2: 8, 3: 16, 4: 32, 5: 8, 6: 16, 7: 32}[od[idx].data_type]
+                mp[k + 1].raw = idx << 16 | bits
+            mp[0].raw = len(objs)
+            com[2].raw = 1 if t.get("transmission", "sync") == "sync" else 255
+            com[1].raw = cob_of(p)
+        sdo[0x1017].raw = int(node_cfg.get("heartbeat_ms", 0))
+        self.pdos = None
+
     # -- power
     def power_on(self):
         self.powered = True

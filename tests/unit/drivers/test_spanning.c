@@ -497,7 +497,8 @@ START_TEST(units_of_devices)
 	ck_assert(cd_unit_si("%", CD_Q_TORQUE) == 0);
 	char list[400];
 	ck_assert_ptr_nonnull(strstr(cd_unit_list(CD_Q_ANGLE, list, sizeof list), "rev"));
-	ck_assert_ptr_null(strstr(list, "\xC2"));
+	ck_assert_ptr_nonnull(strstr(list, "\xC2\xB0")); /* ° in UTF-8, not its cp1252 byte alone */
+	ck_assert_ptr_null(strstr(list, ", \xB0"));
 }
 END_TEST
 
