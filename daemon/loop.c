@@ -344,7 +344,8 @@ void cdd_loop_free(cdd_loop *L)
 	cdd_ring_free(&L->tare);
 	cdd_ring_free(&L->cmd);
 	cdd_ring_free(&L->ring);
-	free((void *)L->log);
+	if (!L->log_borrowed)
+		free((void *)L->log);
 	L->log = NULL;
 	free(L->logrep);
 	L->logrep = NULL;
@@ -433,7 +434,9 @@ int cdd_loop_load_log(cdd_loop *L, const char *path, char *err, size_t errlen)
 		free(rep);
 		return rc;
 	}
-	free((void *)L->log);
+	if (!L->log_borrowed)
+		free((void *)L->log);
+	L->log_borrowed = false;
 	free(L->logrep);
 	L->log = frames;
 	L->nlog = n;
@@ -442,6 +445,22 @@ int cdd_loop_load_log(cdd_loop *L, const char *path, char *err, size_t errlen)
 	L->logrep = rep;
 	L->unmapped = rep->unmapped;
 	return 0;
+}
+
+void cdd_loop_set_frames(cdd_loop *L, const cd_frame *f, size_t n)
+{
+	if (!L->log_borrowed)
+		free((void *)L->log);
+	L->log = f;
+	L->log_borrowed = true;
+	L->nlog = n;
+	L->logpos = 0;
+	L->logend = n;
+}
+
+size_t cdd_loop_frames_taken(const cdd_loop *L)
+{
+	return L->logpos;
 }
 
 /* ---- the tick ----------------------------------------------------------- */

@@ -215,6 +215,7 @@ typedef struct cdd_loop {
 	cd_frame *fbuf;                    /* max_frames_per_tick frames */
 	int fbuf_len;
 	const cd_frame *log;               /* offline: frames, sorted within each run */
+	bool log_borrowed;                 /* cdd_loop_set_frames: the caller's, not freed here */
 	size_t nlog, logpos, logend;       /* offline: the run being replayed ends at logend */
 	uint64_t unmapped;
 	uint64_t skipped_gaps;             /* offline: gaps jumped over (CDD_REPLAY_SKIP_NS) */
@@ -298,6 +299,15 @@ int cdd_loop_open_buses(cdd_loop *L, char *report, size_t replen);
  * refuse with "FILE:LINE: ...", running out of memory with -ENOMEM. Returns 0
  * or a negative errno. Not real-time. The frames are owned by L. */
 int cdd_loop_load_log(cdd_loop *L, const char *path, char *err, size_t errlen);
+
+/* Offline, frames handed over as they come (an in-process simulation rather
+ * than a log): the next cdd_loop_tick drains those of f[0..n) stamped up to
+ * its time, in order; the rest wait for the next call. f is borrowed, not
+ * owned, and must stay valid until then. Replaces a loaded log. Not RT. */
+void cdd_loop_set_frames(cdd_loop *L, const cd_frame *f, size_t n);
+
+/* How many frames of the last cdd_loop_set_frames the ticks have drained. */
+size_t cdd_loop_frames_taken(const cdd_loop *L);
 
 /* One tick: t_ns is the output clock (messages' utime), age_ns the age clock
  * (sample ages, the observer's dt; see the top of this file). Live: drains the

@@ -9,6 +9,10 @@
 //     the joint residuals (the same detector on max_j |r_detect,j| /
 //     contact.joints_j, the base segment's detector settings).
 //
+//   paper_detect --daemon decouple RIG.yaml SCENARIO.yaml OUT.json
+//     The decoupling scenario (no external wrench on any sensor's subtree)
+//     through the rig's devices: every sensor residual is an error.
+//
 //   paper_detect free RIG.yaml SCENARIO.yaml OUT.json [MINUTES]
 //     Free motion (no contact): every detection is false. Per segment the
 //     margin: the largest detector input over the run, max x with
@@ -17,8 +21,16 @@
 //     MINUTES (default: the scenario's duration) repeats the scenario's
 //     trajectory, with fresh noise, for that long.
 //
-// Both print a table and write OUT.json.
+// Both print a table and write OUT.json. With --daemon (before the mode's
+// arguments), the simulator's CAN traffic for the rig (tests/sim/can_out.hpp:
+// its devices' messages at their rates, what contactd sends, the SYNC) goes
+// through contactd's own loop, offline and in process (tests/paper/
+// daemon_path.h): its devices decode it, its health machine and time base
+// run, and the observer steps at the rig's rate -- the figures of a rig whose
+// devices are not the simulator's ticks (rig_cots). Ticks are still counted
+// in the simulator's (125 us); a detection is at the loop tick's time.
 #include <algorithm>
+#include <memory>
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
@@ -28,6 +40,8 @@
 #include "core/contactd_core.h"
 #include "core/detect.hpp"
 #include "core/dynamics.hpp"
+#include "tests/paper/daemon_path.h"
+#include "tests/sim/can_out.hpp"
 #include "tests/sim/sim.hpp"
 
 using namespace sim;
@@ -85,6 +99,49 @@ struct JointDetector {
     return cd::det::update(cfg, &st, -1, x(m, o), 0, tick, &ev) && st.active;
   }
 };
+
+// The loop of contactd on the simulator's traffic: after each simulator
+// tick, the loop ticks that are due (every frame up to their time is in)
+// run, and fn(output, workspace, the simulator tick of the loop tick's time)
+// sees each stepped one.
+struct DaemonRun {
+  cdp* P = nullptr;
+  std::unique_ptr<CanOut> co;
+  std::vector<cd_frame> pend;
+  double sim_rate = 8000, period_ns = 0;
+  int64_t first = 0;
+  long L = 0;
+  DaemonRun(const std::string& rig, const Simulator& s) {
+    char err[1024];
+    if (cdp_open(&P, rig.c_str(), err, sizeof err)) throw Error(err);
+    sim_rate = s.scenario().rate_hz;
+    co.reset(new CanOut(s.scenario().rig, s.nominal(), sim_rate));
+    period_ns = 1e9 / cdp_rate_hz(P);
+    first = co->t0_ns + 1000;   // the traffic's first frame (a boot-up, 1 us in)
+  }
+  ~DaemonRun() { cdp_close(P); }
+  template <class F>
+  void advance(const Tick& tk, F fn) {
+    std::vector<cd_frame> fr;
+    std::vector<std::string> ifs;
+    co->frames(tk, fr, ifs);
+    pend.insert(pend.end(), fr.begin(), fr.end());
+    std::stable_sort(pend.begin(), pend.end(), [](const cd_frame& a, const cd_frame& b) { return a.t_ns < b.t_ns; });
+    const int64_t now = co->t0_ns + (int64_t)std::llround(tk.t * 1e9);
+    for (;;) {
+      int64_t t = first + (int64_t)std::llround((double)L * period_ns);
+      if (t >= now) break;
+      size_t taken = 0;
+      int st = 0;
+      const cd_output* o = cdp_tick(P, pend.data(), pend.size(), t, &taken, &st);
+      pend.erase(pend.begin(), pend.begin() + (long)taken);
+      L++;
+      if (o) fn(*o, cdp_ws(P), std::lround((double)(t - co->t0_ns) * 1e-9 * sim_rate));
+    }
+  }
+};
+
+bool g_daemon = false;
 
 std::string jlist(const std::vector<long>& v) {
   std::string s = "[";
@@ -154,13 +211,12 @@ int steps(const std::string& rig, const std::string& sites_file, const std::stri
   for (size_t i = 0; i < nf; i++) k0[i] = (long)std::ceil(sc.forces[i].profile.t0 * rate - 1e-9);
   JointDetector jd(m);
   Tick tk;
-  cd_output o;
+  cd_output o0;
   cd_input in;
   long N = s.ticks(), false_other = 0;
-  for (long k = 0; k < N; k++) {
-    s.step(tk);
-    to_input(tk, n, ns, rate, in);
-    if (cd_step(m, ws, &in, &o)) throw Error("cd_step failed");
+  std::unique_ptr<DaemonRun> dr;
+  if (g_daemon) dr.reset(new DaemonRun(rig, s));
+  auto on_output = [&](const cd_output& o, long k) {
     // The force whose window [k0, k0 + hold + gap) holds k.
     int cur = -1;
     for (size_t i = 0; i < nf; i++)
@@ -183,6 +239,16 @@ int steps(const std::string& rig, const std::string& sites_file, const std::stri
       else
         false_other++;
     }
+  };
+  for (long k = 0; k < N; k++) {
+    s.step(tk);
+    if (dr) {
+      dr->advance(tk, [&](const cd_output& o, cd_ws*, long kk) { on_output(o, kk); });
+      continue;
+    }
+    to_input(tk, n, ns, rate, in);
+    if (cd_step(m, ws, &in, &o0)) throw Error("cd_step failed");
+    on_output(o0, k);
   }
   FILE* f = fopen(out.c_str(), "w");
   if (!f) throw Error("cannot write " + out);
@@ -194,7 +260,8 @@ int steps(const std::string& rig, const std::string& sites_file, const std::stri
   printf("   joints:");
   for (double F : sizes) printf(" %5.0fN", F);
   printf("  other segments (largest x on them)\n");
-  fprintf(f, "{\"rig\":\"%s\",\"scenario\":\"%s\",\"rate_hz\":%g,\"sizes\":[", rig.c_str(), sc.file.c_str(), rate);
+  fprintf(f, "{\"rig\":\"%s\",\"scenario\":\"%s\",\"rate_hz\":%g,\"through_daemon\":%s,\"sizes\":[", rig.c_str(),
+          sc.file.c_str(), rate, dr ? "true" : "false");
   for (size_t i = 0; i < sizes.size(); i++) fprintf(f, "%s%g", i ? "," : "", sizes[i]);
   fprintf(f, "],\"sites\":[");
   for (size_t si = 0; si < sites.size(); si++) {
@@ -268,21 +335,20 @@ int free_motion(const std::string& rig, const std::string& scen, const std::stri
   std::vector<double> jmax(n, 0);
   double jx = 0;
   Tick t;
-  cd_output o;
+  cd_output o0;
   cd_input in;
   long N = s.ticks();
   const long settle = (long)(0.5 * sc.rate_hz);  // the observer's start (p̄(0) is the first sample)
-  for (long k = 0; k < N; k++) {
-    s.step(t);
-    to_input(t, n, ns, sc.rate_hz, in);
-    if (cd_step(m, ws, &in, &o)) throw Error("cd_step failed");
+  std::unique_ptr<DaemonRun> dr;
+  if (g_daemon) dr.reset(new DaemonRun(rig, s));
+  auto on_output = [&](const cd_output& o, const cd_ws* w, long k) {
     for (int e = 0; e < o.contacts.nevents; e++)
       if (o.contacts.event[e].kind == CD_CONTACT_EVENT_DETECT) dets[o.contacts.event[e].segment]++;
-    if (k < settle) continue;
+    if (k < settle) return;
     for (int g = 0; g < ns; g++) {
       const cd_contact& c = o.contacts.contact[g];
       xmax[g] = std::max(xmax[g], c.detect_level);
-      gmax[g] = std::max(gmax[g], ws->contact.seg[g].g);
+      gmax[g] = std::max(gmax[g], w->contact.seg[g].g);
       fmax[g] = std::max(fmax[g], c.force_norm);
       mmax[g] = std::max(mmax[g], c.moment_sensor_norm);
     }
@@ -290,6 +356,16 @@ int free_motion(const std::string& rig, const std::string& scen, const std::stri
       jmax[j] = std::max(jmax[j], std::fabs(o.r_joint[j]));
       jx = std::max(jx, std::fabs(o.r_joint_detect[j]) / m->contact.joint_threshold[j]);
     }
+  };
+  for (long k = 0; k < N; k++) {
+    s.step(t);
+    if (dr) {
+      dr->advance(t, [&](const cd_output& o, cd_ws* w, long kk) { on_output(o, w, kk); });
+      continue;
+    }
+    to_input(t, n, ns, sc.rate_hz, in);
+    if (cd_step(m, ws, &in, &o0)) throw Error("cd_step failed");
+    on_output(o0, ws, k);
   }
   long total = 0;
   for (long d : dets) total += d;
@@ -300,8 +376,8 @@ int free_motion(const std::string& rig, const std::string& scen, const std::stri
          "segment", "false", "max x", "max g / h", "max |f| N", "max |m| Nm", "", "", "", "", "", "");
   FILE* f = fopen(out.c_str(), "w");
   if (!f) throw Error("cannot write " + out);
-  fprintf(f, "{\"rig\":\"%s\",\"scenario\":\"%s\",\"minutes\":%.3f,\"false_detections\":%ld,\"segments\":{", rig.c_str(),
-          sc.file.c_str(), sc.duration / 60, total);
+  fprintf(f, "{\"rig\":\"%s\",\"scenario\":\"%s\",\"minutes\":%.3f,\"through_daemon\":%s,\"false_detections\":%ld,"
+          "\"segments\":{", rig.c_str(), sc.file.c_str(), sc.duration / 60, dr ? "true" : "false", total);
   for (int g = 0; g < ns; g++) {
     const cd_segment_contact_cfg& cfg = m->contact.seg[g];
     double gh = cfg.detector == CD_DETECTOR_CUSUM ? gmax[g] / cfg.cusum_h : NAN;
@@ -324,12 +400,79 @@ int free_motion(const std::string& rig, const std::string& scen, const std::stri
   return 0;
 }
 
+// The decoupling experiment through a rig's devices: a disturbance torque on
+// a joint, no external wrench on any sensor's subtree (the scenario's truth
+// says so), so every sensor residual is an error. Written like paper_fig4's
+// fig4.json (the extended observer's entry) for summary.py.
+int decouple(const std::string& rig, const std::string& scen, const std::string& out) {
+  Scenario sc = Scenario::load(scen, rig);
+  Simulator s(sc);
+  cd_model* m = load_model(rig);
+  check_rig(m, s);
+  const int ns = cd_model_sensor_count(m);
+  int ee = -1, base = -1;
+  for (int g = 0; g < ns; g++) {
+    if (std::string(cd_model_sensor_name(m, g)) == "ee_ft") ee = g;
+    if (std::string(cd_model_sensor_name(m, g)) == "base_ft") base = g;
+  }
+  if (ee < 0 || base < 0) throw Error(rig + ": the decoupling needs sensors base_ft and ee_ft");
+  struct E { double fmax = 0, mmax = 0, f2 = 0, m2 = 0; long n = 0; } e[2];
+  double truth_max = 0;
+  DaemonRun dr(rig, s);
+  const long settle = (long)(0.5 * sc.rate_hz);
+  Tick t;
+  for (long k = 0; k < s.ticks(); k++) {
+    s.step(t);
+    for (int g : {ee, base})
+      truth_max = std::max(truth_max, std::max(t.ext_sensor[g].head<3>().norm(), t.ext_sensor[g].tail<3>().norm()));
+    dr.advance(t, [&](const cd_output& o, cd_ws*, long kk) {
+      if (kk < settle) return;
+      int i = 0;
+      for (int g : {ee, base}) {
+        double f = std::sqrt(o.r_sensor[g][0] * o.r_sensor[g][0] + o.r_sensor[g][1] * o.r_sensor[g][1] +
+                             o.r_sensor[g][2] * o.r_sensor[g][2]);
+        double mm = std::sqrt(o.r_sensor[g][3] * o.r_sensor[g][3] + o.r_sensor[g][4] * o.r_sensor[g][4] +
+                              o.r_sensor[g][5] * o.r_sensor[g][5]);
+        e[i].fmax = std::max(e[i].fmax, f);
+        e[i].mmax = std::max(e[i].mmax, mm);
+        e[i].f2 += f * f;
+        e[i].m2 += mm * mm;
+        e[i].n++;
+        i++;
+      }
+    });
+  }
+  if (truth_max > 1e-9) throw Error(scen + ": a sensor's subtree carries an external wrench: not the decoupling case");
+  auto rms = [](double x, long n) { return n ? std::sqrt(x / n) : 0.0; };
+  FILE* f = fopen(out.c_str(), "w");
+  if (!f) throw Error("cannot write " + out);
+  fprintf(f, "{\"extended\": {\"ee_force_max\": %.6g, \"ee_moment_max\": %.6g, \"base_force_max\": %.6g, "
+             "\"base_moment_max\": %.6g, \"ee_force_rms\": %.6g, \"ee_moment_rms\": %.6g, \"base_force_rms\": %.6g, "
+             "\"base_moment_rms\": %.6g}, \"through_daemon\": true, \"rate_hz\": %g}\n",
+          e[0].fmax, e[0].mmax, e[1].fmax, e[1].mmax, rms(e[0].f2, e[0].n), rms(e[0].m2, e[0].n), rms(e[1].f2, e[1].n),
+          rms(e[1].m2, e[1].n), cdp_rate_hz(dr.P));
+  fclose(f);
+  printf("decoupling through the devices, %s (%s): the true wrench on both sensors' subtrees is zero\n"
+         "  end-effector force max %.3g N rms %.3g N, moment max %.3g N m; base force max %.3g N rms %.3g N, "
+         "moment max %.3g N m\n",
+         rig.c_str(), sc.name.c_str(), e[0].fmax, rms(e[0].f2, e[0].n), e[0].mmax, e[1].fmax, rms(e[1].f2, e[1].n),
+         e[1].mmax);
+  cd_model_free(m);
+  return 0;
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
   try {
+    if (argc > 1 && std::string(argv[1]) == "--daemon") {
+      g_daemon = true;
+      argv++;
+      argc--;
+    }
     std::string mode = argc > 1 ? argv[1] : "";
     if (mode == "steps" && argc == 5) return steps(argv[2], argv[3], argv[4]);
+    if (mode == "decouple" && argc == 5 && g_daemon) return decouple(argv[2], argv[3], argv[4]);
     if (mode == "free" && (argc == 5 || argc == 6)) {
       double minutes = 0;
       if (argc == 6) {
@@ -342,8 +485,9 @@ int main(int argc, char** argv) {
       }
       return free_motion(argv[2], argv[3], argv[4], minutes);
     }
-    fprintf(stderr, "usage: paper_detect steps RIG.yaml SITES.yaml OUT.json\n"
-                    "       paper_detect free RIG.yaml SCENARIO.yaml OUT.json [MINUTES]\n");
+    fprintf(stderr, "usage: paper_detect [--daemon] steps RIG.yaml SITES.yaml OUT.json\n"
+                    "       paper_detect [--daemon] free RIG.yaml SCENARIO.yaml OUT.json [MINUTES]\n"
+                    "       paper_detect --daemon decouple RIG.yaml SCENARIO.yaml OUT.json\n");
     return 2;
   } catch (const std::exception& e) {
     fprintf(stderr, "paper_detect: %s\n", e.what());

@@ -12,6 +12,10 @@ the detection work is judged by, from the JSON the earlier steps wrote.
     identification estimate once settled (contacts.py);
   - the joint check: false flags on right localizations, hits on wrong links;
   - the decoupling error at the end-effector (paper_fig4).
+A rig measured through contactd's own loop (rig_cots: its devices at their
+rates) has no in-process localization table; its end-to-end run (the
+simulator's CAN traffic replayed by contactd) is printed instead, and the
+rigs' latencies and false detections end the summary side by side.
 Exit status 1 if a file is missing.
 """
 import json
@@ -27,13 +31,15 @@ def load(path):
 
 def main():
     d = sys.argv[1]
+    side = []
     for rig in sys.argv[2:]:
         n = os.path.splitext(os.path.basename(rig))[0]
         lat = load(os.path.join(d, f"latency_{n}.json"))
         free = load(os.path.join(d, f"free_{n}.json"))
-        con = load(os.path.join(d, "contacts.json" if n == "rig" else f"contacts_{n}.json"))
+        daemon = lat.get("through_daemon", False)
+        con = None if daemon else load(os.path.join(d, "contacts.json" if n == "rig" else f"contacts_{n}.json"))
         f4 = load(os.path.join(d, "fig4.json" if n == "rig" else os.path.join(n, "fig4.json")))
-        print(f"\n==== {rig} (default configuration)")
+        print(f"\n==== {rig} (default configuration" + (", through contactd's loop on its devices' traffic)" if daemon else ")"))
         sizes = lat["sizes"]
         i20 = sizes.index(20) if 20 in sizes else None
         print("  detection latency, ticks of 125 us from the first tick of a step (goal <= 16, aim <= 8 at 20 N):")
@@ -52,11 +58,32 @@ def main():
                 print(f"      detected on other segments during the steps: {s['other_segments']}")
         if i20 is not None:
             print(f"    slowest 20 N detection: {worst} ticks ({worst * 0.125:.3f} ms)")
+        l20 = [s["latency_ticks"][i20] for s in lat["sites"] if i20 is not None and s["latency_ticks"][i20] >= 0]
+        side.append((n, sorted(l20)[len(l20) // 2] * 0.125 if l20 else None, worst * 0.125 if l20 else None,
+                     free["false_detections"], free["minutes"], f4["extended"]["ee_force_max"]))
         print(f"  free motion: {free['false_detections']} false detections in {free['minutes']:.1f} min; "
               "margin (largest detector input / level, CUSUM g / h):")
         for seg, v in free["segments"].items():
             g = v["max_cusum_over_h"]
             print(f"    {seg:8s} {v['max_level']:.3f}   g/h {g:.3f}" if g >= 0 else f"    {seg:8s} {v['max_level']:.3f}")
+        if con is None:
+            e2e = os.path.join(d, f"demo_{n}.json")
+            if os.path.exists(e2e):
+                j = json.load(open(e2e))
+                print("  end to end (the multi-contact scenario's CAN traffic replayed by contactd):")
+                for r in j.get("contacts", []):
+                    print(f"    {r['contact']:11s} {r['segment']:8s} " + (
+                        f"found on {r['link']} ({'right' if r['link_ok'] else 'WRONG'} link), point error "
+                        f"{r['point_error_mm_median']:.1f} mm, {r['delay_ms_from_threshold']:.1f} ms after its threshold"
+                        if r.get("found") and r.get("point_error_mm_median") is not None and
+                        r.get("delay_ms_from_threshold") is not None else
+                        ("found on " + r["link"] if r.get("found") else "not found (its segment carries another contact)")))
+                print(f"    false positives: {len(j.get('false_positives', []))}")
+            e = f4["extended"]
+            print(f"  decoupling (Fig. 4) through its devices at {f4.get('rate_hz', 0):g} Hz: end-effector force "
+                  f"error max {e['ee_force_max']:.2e} N (rms {e['ee_force_rms']:.2e}), base force max "
+                  f"{e['base_force_max']:.2e} N (rms {e['base_force_rms']:.2e})")
+            continue
         print("  localization, settled identification estimate, point error mm median / p95 (settling samples: median):")
         for sc, r in con.items():
             if sc.startswith("_"):
@@ -77,6 +104,12 @@ def main():
         e = f4["extended"]
         print(f"  decoupling (Fig. 4), extended observer: end-effector force error max {e['ee_force_max']:.2e} N, "
               f"base force max {e['base_force_max']:.2e} N")
+    if len(side) > 1:
+        print("\n==== side by side")
+        print("  %-10s %16s %16s %22s %16s" % ("rig", "20 N median ms", "20 N slowest ms", "false detections", "decoupling N"))
+        for n, med, worst, fd, mins, dec in side:
+            print("  %-10s %16s %16s %14d in %4.1f min %16.2e" % (
+                n, "-" if med is None else "%.3f" % med, "-" if worst is None else "%.3f" % worst, fd, mins, dec))
 
 
 if __name__ == "__main__":

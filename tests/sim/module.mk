@@ -37,8 +37,10 @@ PROGRAMS += $(BIN)/paper_multi
 $(BIN)/paper_multi: $(OBJ)/tests/paper/multi.cpp.o $(SIM_LIBS)
 LINK_paper_multi := $(CORE_LDLIBS)
 PROGRAMS += $(BIN)/paper_detect
-$(BIN)/paper_detect: $(OBJ)/tests/paper/detect.cpp.o $(SIM_LIBS)
-LINK_paper_detect := $(CORE_LDLIBS)
+# --daemon: through contactd's own loop (tests/paper/daemon_path.c), the daemon's library.
+$(OBJ)/tests/paper/daemon_path.c.o: CFLAGS += $(DAEMON_CFLAGS)
+$(BIN)/paper_detect: $(OBJ)/tests/paper/detect.cpp.o $(OBJ)/tests/paper/daemon_path.c.o $(SIM_LIBS) $(DAEMON_LIBS)
+LINK_paper_detect := $(DAEMON_LDLIBS)
 $(OBJ)/tests/paper/detect.cpp.o $(OBJ)/tests/paper/multi.cpp.o: CXXFLAGS += $(CORE_CFLAGS)
 PROGRAMS += $(BIN)/paper_identify
 $(BIN)/paper_identify: $(OBJ)/tests/paper/identify.cpp.o $(SIM_LIBS)
@@ -47,6 +49,10 @@ LINK_paper_identify := $(CORE_LDLIBS)
 PAPER := $(BUILD)/paper
 # Both rigs: the reference one and the SARA-like one (1-axis sensors).
 PAPER_RIGS := config/rig.yaml config/rig_sara.yaml
+# rig_cots, the arm on devices one can buy (docs/devices.md): its figures come
+# through contactd's own loop on the simulator's traffic of its devices
+# (paper_detect --daemon): latency, false detections, the decoupling error.
+PAPER_COTS := config/rig_cots.yaml
 # The ten minutes of free motion (false detections) run in the background
 # from the start, one per rig, while the rest goes on; their tables print at
 # the end. PAPER_FREE_MIN shortens them (e.g. 1 for a quick look).
@@ -56,8 +62,10 @@ paper: $(BIN)/paper_fig4 $(BIN)/paper_multi $(BIN)/paper_detect $(BIN)/contactd-
        $(BUILD)/tools/python3
 	@mkdir -p $(PAPER)
 	@mkdir -p $(PAPER)/rate16k $(PAPER)/rig_sara
-	@for r in $(PAPER_RIGS); do n=$$(basename $$r .yaml); \
-	  ( $(BIN)/paper_detect free $$r tests/scenarios/free_motion_long.yaml $(PAPER)/free_$$n.json $(PAPER_FREE_MIN) \
+	@mkdir -p $(PAPER)/rig_cots
+	@for r in $(PAPER_RIGS) $(PAPER_COTS); do n=$$(basename $$r .yaml); \
+	  d=$$(case $$r in $(PAPER_COTS)) echo --daemon;; esac); \
+	  ( $(BIN)/paper_detect $$d free $$r tests/scenarios/free_motion_long.yaml $(PAPER)/free_$$n.json $(PAPER_FREE_MIN) \
 	    > $(PAPER)/free_$$n.txt 2>&1; echo $$? > $(PAPER)/free_$$n.rc ) & done; \
 	set -e; \
 	$(BIN)/paper_fig4 tests/scenarios/decoupling.yaml config/rig.yaml $(PAPER); \
@@ -82,10 +90,18 @@ paper: $(BIN)/paper_fig4 $(BIN)/paper_multi $(BIN)/paper_detect $(BIN)/contactd-
 	  python3 tests/paper/contacts.py $(PAPER) --rig $$r; \
 	  $(BIN)/paper_detect steps $$r tests/paper/sites_$${n#rig_}.yaml $(PAPER)/latency_$$n.json; \
 	done; \
+	$(BIN)/paper_detect --daemon decouple $(PAPER_COTS) tests/scenarios/decoupling.yaml $(PAPER)/rig_cots/fig4.json; \
+	$(BIN)/paper_detect --daemon steps $(PAPER_COTS) tests/paper/sites_cots.yaml $(PAPER)/latency_rig_cots.json; \
+	$(BIN)/contactd-sim tests/scenarios/multi_contact.yaml --rig $(PAPER_COTS) --out $(BUILD)/scenarios/multi_contact@rig_cots \
+	  --no-samples 2> /dev/null; \
+	$(BIN)/contactd --config $(PAPER_COTS) --replay $(BUILD)/scenarios/multi_contact@rig_cots/can.log \
+	  --lcm-log $(PAPER)/demo_rig_cots.lcm > /dev/null 2>&1; \
+	$(BUILD)/tools/python3 tools/demo/summary.py $(PAPER)/demo_rig_cots.lcm $(BUILD)/scenarios/multi_contact@rig_cots \
+	  --config $(PAPER_COTS) --label "demo scenario, $(PAPER_COTS)" --json $(PAPER)/demo_rig_cots.json; \
 	wait; \
-	for r in $(PAPER_RIGS); do n=$$(basename $$r .yaml); cat $(PAPER)/free_$$n.txt; \
+	for r in $(PAPER_RIGS) $(PAPER_COTS); do n=$$(basename $$r .yaml); cat $(PAPER)/free_$$n.txt; \
 	  test "$$(cat $(PAPER)/free_$$n.rc)" = 0 || { echo "make paper: the free-motion run on $$r failed"; exit 1; }; done; \
-	python3 tests/paper/summary.py $(PAPER) $(PAPER_RIGS)
+	python3 tests/paper/summary.py $(PAPER) $(PAPER_RIGS) $(PAPER_COTS)
 
 # The grasp: a 2 kg part held, with the payload commanded and not,
 # weighed by identify_payload; identification of 0.5-3 kg parts against the
