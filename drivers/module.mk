@@ -31,3 +31,6 @@ HIL_TESTS += $(BIN)/hil/drivers_hil $(BIN)/contactd-dbc
 PROGRAMS += $(BIN)/bench_drivers
 $(BIN)/bench_drivers: $(OBJ)/drivers/bench_drivers.c.o $(DRV_RIG_OBJ) $(LIB)/libcontactd_drivers.a
 BENCHES += $(BIN)/bench_drivers
+PROGRAMS += $(BIN)/bench_devices
+$(BIN)/bench_devices: $(OBJ)/drivers/bench_devices.c.o $(LIB)/libcontactd_drivers.a
+BENCHES += $(BIN)/bench_devices
