@@ -144,7 +144,11 @@ payloads:
 dbc: rig.dbc
 
 # CAN buses. `messages` are the DBC messages the bus carries (the kernel filter
-# receives exactly these ids) with the bus's `rate_hz`, or a mapping NAME: rate_hz;
+# receives exactly these ids) with the bus's `rate_hz`, or a mapping NAME: rate_hz
+# (or NAME: {rate_hz, id_mask, min_len, on_sync}); a bus may also list what contactd
+# sends on it (transmit:), packets split over frames (packets:) and its CANopen
+# network (canopen:): docs/devices.md, config/rig_cots.yaml. The reference rig's
+# hubs need none of them: contactd sends nothing here;
 # the start-up bus-load check uses them (warning above 80 %, refusal above 100 %
 # unless force_load: true). bitrate/data_bitrate in bit/s.
 buses:
@@ -280,6 +284,8 @@ rt:
   prefault_stack_kb: 256
   ring_capacity: 4096  # records between the loop and the LCM thread (power of two)
   max_frames_per_tick: 64
+  timebase: loop       # loop: step every tick | samples: step on new joint samples,
+                       # dt their sampling interval (devices slower than the tick; docs/devices.md)
 
 # LCM. ttl=0 and a group routed to loopback: reachable from this host only.
 # The daemon refuses a ttl above 0, or a group routed to another interface,
