@@ -10,8 +10,106 @@
 #include "drivers/dbc.h"
 #include "drivers/devices.h"
 
-static cd_dbc db, db2;
-static cd_devset *ds, *ds2;
+static cd_dbc db, db2, db3;
+static cd_devset *ds, *ds2, *ds3;
+
+/* A third set of what real devices need: a CANopen drive (SYNC time base,
+ * boot-up, heartbeat, EMCY) whose torque comes in a second PDO, a packet in
+ * two frames with a header and a checksum, a masked 29-bit message of
+ * varying length with state in its identifier. */
+static const char *DEV_DBC =
+    "BO_ 385 PDO1: 8 N\n"
+    " SG_ POS : 0|32@1- (1E-06,0) [0|0] \"rev\" C\n"
+    " SG_ VEL : 32|16@1- (1,0) [0|0] \"rpm\" C\n"
+    "BO_ 641 PDO2: 2 N\n"
+    " SG_ TAU : 0|16@1- (1,0) [0|0] \"mNm\" C\n"
+    "BO_ 1 PART: 8 S\n"
+    "BO_ 2684354305 PACKET: 16 S\n"
+    " SG_ F0 : 15|16@0- (0.02,0) [0|0] \"N\" C\n"
+    " SG_ F1 : 31|16@0- (0.02,0) [0|0] \"N\" C\n"
+    " SG_ F2 : 47|16@0- (0.02,0) [0|0] \"N\" C\n"
+    " SG_ F3 : 63|16@0- (0.0005,0) [0|0] \"Nm\" C\n"
+    " SG_ F4 : 79|16@0- (0.0005,0) [0|0] \"Nm\" C\n"
+    " SG_ F5 : 95|16@0- (1e300,0) [0|0] \"Nm\" C\n"
+    "BO_ 2147483652 STATEFUL: 8 D\n"
+    " SG_ A : 0|16@1- (0.01,0) [0|0] \"deg\" C\n"
+    " SG_ AV : 16|16@1- (0.1,0) [0|0] \"deg/s\" C\n"
+    " SG_ AT : 32|16@1- (0.01,0) [0|0] \"Nm\" C\n";
+
+static void sigc(cd_sig_cfg *c, const char *m, const char *s)
+{
+	snprintf(c->message, CD_DBC_NAME_MAX, "%s", m);
+	snprintf(c->signal, CD_DBC_NAME_MAX, "%s", s);
+	c->max_age_ns = 2000000;
+}
+
+static void setup3(void)
+{
+	char err[256];
+	if (cd_dbc_parse(&db3, DEV_DBC, strlen(DEV_DBC), "dev.dbc", err, sizeof err)) {
+		fprintf(stderr, "fuzz_frame: %s\n", err);
+		abort();
+	}
+	cd_joint_config j[2];
+	memset(j, 0, sizeof j);
+	snprintf(j[0].name, sizeof j[0].name, "drive");
+	sigc(&j[0].pos, "PDO1", "POS");
+	sigc(&j[0].vel, "PDO1", "VEL");
+	sigc(&j[0].tau, "PDO2", "TAU");
+	j[0].window_ns = 1000000;
+	j[0].gear = 50;
+	snprintf(j[1].name, sizeof j[1].name, "stateful");
+	sigc(&j[1].pos, "STATEFUL", "A");
+	sigc(&j[1].vel, "STATEFUL", "AV");
+	sigc(&j[1].tau, "STATEFUL", "AT");
+	j[1].chk.id_fault_mask = 0x00FF0000;
+	cd_ft_config f;
+	memset(&f, 0, sizeof f);
+	snprintf(f.name, sizeof f.name, "packet_ft");
+	for (int k = 0; k < 6; k++) {
+		char n[4] = { 'F', (char)('0' + k), 0 };
+		sigc(&f.gauge[k], "PACKET", n);
+		f.calib[k][k] = 1; /* F5 x 1e300: the non-finite path */
+	}
+	cd_packet_cfg pk;
+	memset(&pk, 0, sizeof pk);
+	snprintf(pk.message, sizeof pk.message, "PACKET");
+	snprintf(pk.part[0], sizeof pk.part[0], "PART");
+	snprintf(pk.part[1], sizeof pk.part[1], "PART");
+	pk.n_parts = 2;
+	pk.header[0] = 0xAA;
+	pk.n_header = 1;
+	pk.checksum = CD_CSUM_SUM8;
+	pk.window_ns = 1000000;
+	cd_msg_opts mo[2];
+	memset(mo, 0, sizeof mo);
+	snprintf(mo[0].message, sizeof mo[0].message, "PDO1");
+	mo[0].on_sync = true;
+	mo[0].window_ns = 1000000;
+	mo[0].min_len = 4;
+	snprintf(mo[1].message, sizeof mo[1].message, "STATEFUL");
+	mo[1].id_mask = 0x1F00FFFF;
+	mo[1].min_len = 2;
+	cd_node_cfg nd = { .bus = 0, .node = 1, .heartbeat_ns = 10000000 };
+	snprintf(nd.device, sizeof nd.device, "drive");
+	cd_devset_config dc;
+	cd_devset_config_init(&dc);
+	dc.joint = j;
+	dc.n_joint = 2;
+	dc.ft = &f;
+	dc.n_ft = 1;
+	dc.packet = &pk;
+	dc.n_packet = 1;
+	dc.msg = mo;
+	dc.n_msg = 2;
+	dc.node = &nd;
+	dc.n_node = 1;
+	dc.sync_id[0] = 0x80;
+	if (cd_devset_init(&ds3, &db3, &dc, err, sizeof err)) {
+		fprintf(stderr, "fuzz_frame: %s\n", err);
+		abort();
+	}
+}
 
 /* A second set whose F/T gauges span two frames (pairing by counter) and a
  * float torque sensor, on ids 0x20/0x21/0x30. */
@@ -115,6 +213,7 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
 	if (!ds) {
 		setup();
 		setup2();
+		setup3();
 	}
 	if (size < 6)
 		return 0;
@@ -143,6 +242,26 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
 	for (int k = 0; k < 6; k++)
 		if (fs.t_ns && !isfinite(fs.w[k]))
 			abort(); /* a non-finite wrench must never be published */
+	/* The third set: one of its identifiers (SYNC, PDOs, heartbeat, EMCY,
+	 * the packet's part, the masked message with any state bits). */
+	static const uint32_t ids3[8] = { 0x80, 0x181, 0x281, 0x701, 0x081, 0x001, 0x00000004, 0x00420004 };
+	cd_frame h = f;
+	h.id = ids3[f.id & 7];
+	h.flags = (uint8_t)((f.id & 7) >= 6 ? (f.flags | CD_FRAME_EFF) : (f.flags & ~CD_FRAME_EFF));
+	h.bus = (uint8_t)(f.id >> 3 & 1);
+	cd_devset_feed(ds3, &h);
+	cd_devset_update(ds3, h.t_ns + 100000);
+	for (unsigned i = 0; i < 2; i++) {
+		cd_joint_sample js;
+		cd_devset_joint(ds3, i, &js);
+		if ((js.q.t_ns && !isfinite(js.q.v)) || (js.dq.t_ns && !isfinite(js.dq.v)) ||
+		    (js.tau.t_ns && !isfinite(js.tau.v)))
+			abort(); /* a non-finite joint value must never be published */
+	}
+	cd_devset_ft(ds3, 0, &fs);
+	for (int k = 0; k < 6; k++)
+		if (fs.t_ns && !isfinite(fs.w[k]))
+			abort();
 	const cd_dbc_message *m = cd_dbc_find(&db, f.id, (f.flags & CD_FRAME_EFF) != 0);
 	if (m) {
 		double v[64];
