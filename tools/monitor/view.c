@@ -447,6 +447,14 @@ static void json_status(FILE *out, const contactd_status_t *s)
 	jdarr(out, &f, "payload_inertia", s->payload_inertia, 6);
 	ji(out, &f, "payload_changes", s->payload_changes);
 	ji(out, &f, "payload_tick", s->payload_tick);
+	jiarr(out, &f, "bus_tx_frames", s->bus_tx_frames, s->nbuses);
+	jiarr(out, &f, "bus_tx_unsent", s->bus_tx_unsent, s->nbuses);
+	jiarr(out, &f, "bus_tx_full", s->bus_tx_full, s->nbuses);
+	jiarr(out, &f, "sensor_torn", s->sensor_torn, s->nsensors);
+	jiarr(out, &f, "sensor_boots", s->sensor_boots, s->nsensors);
+	jiarr(out, &f, "joint_torn", s->joint_torn, s->njoints);
+	jiarr(out, &f, "joint_boots", s->joint_boots, s->njoints);
+	ji(out, &f, "held_ticks", s->held_ticks);
 	fputc('}', out);
 }
 
