@@ -13,6 +13,7 @@
 #include <sys/mman.h>
 #include <time.h>
 
+#include "core/regular_file.h"
 #include "drivers/busload.h"
 #include "drivers/candump.h"
 
@@ -412,9 +413,10 @@ int cdd_loop_open_buses(cdd_loop *L, char *report, size_t replen)
 
 int cdd_loop_load_log(cdd_loop *L, const char *path, char *err, size_t errlen)
 {
-	FILE *f = fopen(path, "r");
+	char why[512];
+	FILE *f = cd_open_regular(path, CD_CAP_LOG, "the log", why, sizeof why);
 	if (!f)
-		return fail(err, errlen, -ENOENT, "%s: cannot open log: %s", path, strerror(errno));
+		return fail(err, errlen, errno == ENOENT ? -ENOENT : -EINVAL, "%s", why);
 	cd_candump_report *rep = calloc(1, sizeof *rep);
 	if (!rep) {
 		fclose(f);
@@ -465,9 +467,29 @@ size_t cdd_loop_frames_taken(const cdd_loop *L)
 
 /* ---- the tick ----------------------------------------------------------- */
 
+/* Whether a frame's message is one its bus carries (buses[].messages). A
+ * live socket's kernel filter already keeps others out; a log has none, so
+ * a device's frames recorded (or forged) on another bus would be taken for
+ * that device's. */
+static bool on_its_bus(const cdd_loop *L, int b, const cd_frame *f)
+{
+	const cd_bus_config *c = &L->bus[b].cfg;
+	if (c->accept_all)
+		return true;
+	bool ext = (f->flags & CD_FRAME_EFF) != 0;
+	for (int k = 0; k < c->n_ids; k++)
+		if (c->ids[k] == f->id && c->ids_ext[k] == ext)
+			return true;
+	return false;
+}
+
 static void feed(cdd_loop *L, int b, const cd_frame *f, int n)
 {
 	for (int i = 0; i < n; i++) {
+		if (!on_its_bus(L, b, &f[i])) {
+			L->bc[b].wrong++;
+			continue;
+		}
 		int r = cd_devset_feed(L->ds, &f[i]);
 		L->bc[b].frames++;
 		if (r < 0)
@@ -489,6 +511,7 @@ static void drain(cdd_loop *L, int64_t age_ns)
 				feed(L, b, L->fbuf, n);
 			L->bc[b].drops = bus->stats.rx_drops;
 			L->bc[b].errors = bus->stats.err_frames + bus->stats.rx_bad;
+			L->bc[b].refuted = bus->stats.err_bus_off_refuted;
 			L->bc[b].state = (int8_t)bus->stats.state;
 			L->bc[b].tx_frames = bus->stats.tx_frames;
 			L->bc[b].tx_unsent = bus->stats.tx_unsent;
@@ -809,6 +832,12 @@ static void apply_commands(cdd_loop *L)
 		}
 		break;
 	case CDD_CMD_THRESHOLDS:
+		/* New levels decide a contact present now: raised, they release
+		 * it while it lasts (as a reset would hide it). */
+		if (L->prev_contacts_sig) {
+			code = CDD_CMD_ECONTACT;
+			break;
+		}
 		if (cd_ws_set_contact_thresholds(L->ws, c->sensor, c->offset[0], c->offset[1],
 						 c->offset[2], c->offset[3]) != 0)
 			code = CDD_CMD_EINVAL;

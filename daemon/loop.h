@@ -46,6 +46,8 @@ typedef struct {
 	uint64_t tx_frames;     /* frames sent (the transmit phase) */
 	uint64_t tx_unsent;     /* frames that could not be sent, any reason */
 	uint64_t tx_full;       /* ... of which because the queue was full */
+	uint64_t wrong;         /* frames of a message this bus does not carry (refused) */
+	uint64_t refuted;       /* bus-off reports the bus's own traffic contradicted */
 	int8_t state;           /* cd_bus_state, or -1 offline */
 } cdd_bus_counters;
 

@@ -31,6 +31,7 @@
 #include "daemon/commands.h"
 #include "daemon/config.h"
 #include "daemon/lcmnet.h"
+#include "daemon/outsign.h"
 #include "daemon/loop.h"
 #include "daemon/notify.h"
 #include "daemon/publish.h"
@@ -99,17 +100,16 @@ static void *lcm_thread(void *p)
 {
 	lcm_arg *a = p;
 	pthread_setname_np(pthread_self(), "contactd-lcm");
-	/* Without commands nothing is received: LCM then opens no receive
-	 * socket at all (lcm_get_fileno would create one). */
-	bool rx = a->C->sub != NULL;
-	struct pollfd pfd = { .fd = rx ? lcm_get_fileno(a->lcm) : -1, .events = POLLIN };
+	/* Without commands nothing is received: there is no receive socket
+	 * at all (LCM opens none for publishing alone). */
+	int fd = cdd_commands_fd(a->C);
+	bool rx = fd >= 0;
+	struct pollfd pfd = { .fd = fd, .events = POLLIN };
 	while (!atomic_load(&a->stop)) {
 		/* Commands when there are any, records as soon as they come: a short
 		 * sleep when idle keeps the hand-off latency near 100 us. */
-		if (rx && poll(&pfd, 1, 0) > 0) {
-			lcm_handle(a->lcm);
-			cdd_commands_poll(a->C);
-		}
+		if (rx && poll(&pfd, 1, 0) > 0)
+			cdd_commands_receive(a->C);
 		int n = cdd_pub_consume(a->P);
 		if (n == 0) {
 			struct timespec ts = { 0, 100000 };
@@ -228,6 +228,11 @@ static int run_replay(cdd_loop *L, const char *log, const char *out, const cdd_s
 		fprintf(stderr, "contactd: out of memory\n");
 		return 1;
 	}
+	if (cdd_outsign_init(&P, false, err, sizeof err)) {
+		fprintf(stderr, "contactd: %s: %s\n", L->cfg->path, err);
+		cdd_pub_free(&P);
+		return 1;
+	}
 	P.verbose = !quiet;
 	P.streams = *streams;
 	cdd_pub_jsonl_header(&P, L->cfg->path, log);
@@ -317,6 +322,16 @@ static int run_live(cdd_loop *L, bool quiet)
 		return 1;
 	}
 	P.verbose = !quiet;
+	/* Signed outputs: what a supervisor believes (docs/safety.md). */
+	if (cdd_outsign_init(&P, true, err, sizeof err)) {
+		fprintf(stderr, "contactd: %s: %s\n", L->cfg->path, err);
+		cdd_pub_free(&P);
+		lcm_destroy(lcm);
+		return 1;
+	}
+	if (!P.sign)
+		fprintf(stderr, "contactd: warning: lcm.sign_key is not set: the outputs are not signed, and a supervisor "
+			"that checks signatures stops on them (docs/safety.md)\n");
 	cdd_commands CMD;
 	if (cdd_commands_init(&CMD, &P, now_ns(CLOCK_REALTIME), err, sizeof err)) {
 		fprintf(stderr, "contactd: commands.enabled is true and the key cannot be used: %s\n", err);
@@ -324,17 +339,11 @@ static int run_live(cdd_loop *L, bool quiet)
 		lcm_destroy(lcm);
 		return 1;
 	}
-	/* Commands off: no subscription, so nothing on the network is decoded. */
-	if (cdd_commands_subscribe(&CMD, lcm)) {
-		fprintf(stderr, "contactd: cannot subscribe to %s\n", L->cfg->lcm.ch_command);
-		cdd_pub_free(&P);
-		lcm_destroy(lcm);
-		return 1;
-	}
-	if (CMD.sub && (rc = cdd_lcm_local_only(L->cfg, err, sizeof err))) {
-		fprintf(stderr, "contactd: %s; refusing to take commands from the network (set lcm.network: true "
-			"to open it deliberately)\n", err);
-		cdd_commands_unsubscribe(&CMD, lcm);
+	/* Commands off: no receiver, so nothing on the network is read. On,
+	 * a receiver of contactd's own takes only loopback's datagrams
+	 * (unless lcm.network) and checks every length (wire/wire.h). */
+	if (cdd_commands_subscribe(&CMD, err, sizeof err)) {
+		fprintf(stderr, "contactd: %s: key 'lcm.url': cannot take commands: %s\n", L->cfg->path, err);
 		cdd_pub_free(&P);
 		lcm_destroy(lcm);
 		return 1;
@@ -424,7 +433,7 @@ stop_lcm:
 			L->tick, L->overruns, cdd_hist_quantile(&L->wake_hist, 0.5),
 			cdd_hist_quantile(&L->wake_hist, 0.99), L->wake_hist.count ? L->wake_hist.max : 0,
 			cdd_ring_drops(&L->ring));
-	cdd_commands_unsubscribe(&CMD, lcm);
+	cdd_commands_unsubscribe(&CMD);
 	cdd_pub_free(&P);
 	lcm_destroy(lcm);
 	return status;
@@ -552,6 +561,10 @@ int main(int argc, char **argv)
 			status = 1;
 		}
 		memset(&k, 0, sizeof k);
+	}
+	if (check && cdd_outsign_check(&cfg, err, sizeof err)) {
+		fprintf(stderr, "contactd: %s: %s\n", config, err);
+		status = 1;
 	}
 	if (check) {
 		/* Every frame contactd will ever send, bus by bus (nothing unless

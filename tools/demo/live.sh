@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # The live half of the demo, run by scripts/demo.sh inside scripts/can-env.sh
 # (vcan0..vcan3 up, loopback multicast, LCM_DEFAULT_URL with ttl=0):
-#   lcm-logger records every LCM message, contactd runs live at 8 kHz on the
+#   contactd-logger records every LCM message, contactd runs live at 8 kHz on the
 #   vcan buses, contactd-monitor shows what it publishes, contactd-replay puts
 #   the scenario's frames on the buses at their recorded 125 us spacing.
 # Usage: tools/demo/live.sh SCENARIO_DIR OUT_DIR
@@ -31,17 +31,18 @@ stop_within() {
 # processing (softirqs), the replayer and the LCM tools, and nothing would move;
 # its wake-ups also come with millisecond jitter, so the rig's 375 us sample-age
 # limit would call healthy buses stale. There the daemon runs the same
-# configuration with the settings the HIL tests use in that kernel (rt.priority 0,
-# sample ages up to 250 ms, residuals every 8th tick), and says so; on a host with
-# vcan it runs config/rig.yaml as is.
+# configuration with settings for that kernel (rt.priority 0, sample ages up to
+# 1 s, the most it may be: a loaded host stalls the kernel, replayer and loop for
+# hundreds of ms, and the demo is about contacts, not staleness; residuals every 8th tick), and says
+# so; on a host with vcan it runs config/rig.yaml as is.
 config=config/rig.yaml
 if [ "${CONTACTD_CANENV:-}" = uml ]; then
   config=$out/rig-live.yaml
   sed -e "s|^  urdf: rig.urdf|  urdf: $PWD/config/rig.urdf|" -e "s|^dbc: rig.dbc|dbc: $PWD/config/rig.dbc|" \
       -e '/^rt:/,/^[a-z]/s/^  priority: *[0-9]*/  priority: 0/' \
-      -e 's/max_age_us: 375/max_age_us: 250000/' -e 's/residual_decimation: 1 /residual_decimation: 8 /' \
+      -e 's/max_age_us: 375/max_age_us: 1000000/' -e 's/residual_decimation: 1 /residual_decimation: 8 /' \
       config/rig.yaml > "$config"
-  echo "demo: user-mode kernel: contactd runs with rt.priority 0 (no SCHED_FIFO), sample ages up to 250 ms"
+  echo "demo: user-mode kernel: contactd runs with rt.priority 0 (no SCHED_FIFO), sample ages up to 1 s"
   echo "      and residuals every 8th tick, from $config (the host's timing does not hold in that kernel)"
   build/bin/contactd --config "$config" --check > /dev/null 2> "$out/check.err" ||
     { echo "demo: $config is not valid:"; cat "$out/check.err"; exit 1; }
@@ -57,8 +58,12 @@ if [ -f "$cmds" ]; then
   cell=1
   key=$PWD/$out/cell.key
   (umask 077; od -An -tx1 -N32 /dev/urandom | tr -d ' \n' > "$key")
+  # Signed outputs too: the cell controller believes only what contactd signed.
+  build/bin/contactd-keygen --force "$out/out.key" >/dev/null
   sed -e "s|^  urdf: rig.urdf|  urdf: $PWD/config/rig.urdf|" -e "s|^dbc: rig.dbc|dbc: $PWD/config/rig.dbc|" \
-      -e "s|^  enabled: false|  enabled: true\n  key_file: $key|" "$config" > "$out/rig-cell.yaml"
+      -e "s|^  enabled: false|  enabled: true\n  key_file: $key|" \
+      -e "s|^  network: false|  network: false\n  sign_key: $out/out.key\n  public_key: $out/out.key.pub|" \
+      "$config" > "$out/rig-cell.yaml"
   config=$out/rig-cell.yaml
   echo "demo: $cmds: commands on (a key of this run's own), the example supervisor as the cell controller"
   [ "${CONTACTD_CANENV:-}" = uml ] &&
@@ -66,7 +71,7 @@ if [ -f "$cmds" ]; then
          "so they land at other log times here; tests/hil/daemon_payload.py plays the log in parts instead)"
 fi
 
-lcm-logger -q -f --lcm-url="$url" "$out/live.lcm" &
+build/bin/contactd-logger --quiet --force --url "$url" "$out/live.lcm" &
 pids+=($!)
 logger_pid=$!
 
@@ -137,6 +142,6 @@ if ! stop_within $daemon_pid TERM 10; then
   echo "demo: contactd did not stop within 10 s of SIGTERM and was killed"; rc=1
 fi
 sleep 0.3
-stop_within $logger_pid INT 5 || echo "demo: lcm-logger had to be killed"
+stop_within $logger_pid INT 5 || echo "demo: contactd-logger had to be killed"
 tail -n 3 "$out/contactd.err" | sed 's/^/  /'
 exit $rc
