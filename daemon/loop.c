@@ -467,18 +467,28 @@ size_t cdd_loop_frames_taken(const cdd_loop *L)
 
 /* ---- the tick ----------------------------------------------------------- */
 
-/* Whether a frame's message is one its bus carries (buses[].messages). A
- * live socket's kernel filter already keeps others out; a log has none, so
- * a device's frames recorded (or forged) on another bus would be taken for
- * that device's. */
+/* Whether a frame's message is one its bus carries (buses[].messages, under
+ * their id_mask; its CANopen nodes' heartbeats and EMCYs, another master's
+ * SYNC), or one contactd sends on it (transmit: and canopen:, which a log
+ * recorded on the bus holds, the SYNC a master's PDOs are stamped by among
+ * them). A live socket's kernel filter already keeps others out; a log has
+ * none, so a device's frames recorded (or forged) on another bus would be
+ * taken for that device's. */
 static bool on_its_bus(const cdd_loop *L, int b, const cd_frame *f)
 {
 	const cd_bus_config *c = &L->bus[b].cfg;
 	if (c->accept_all)
 		return true;
 	bool ext = (f->flags & CD_FRAME_EFF) != 0;
-	for (int k = 0; k < c->n_ids; k++)
-		if (c->ids[k] == f->id && c->ids_ext[k] == ext)
+	uint32_t full = ext ? CD_EFF_MASK : CD_SFF_MASK;
+	for (int k = 0; k < c->n_ids; k++) {
+		uint32_t m = c->id_masks[k] ? c->id_masks[k] : full;
+		if (c->ids_ext[k] == ext && ((c->ids[k] ^ f->id) & m) == 0)
+			return true;
+	}
+	const cdd_bus_cfg *bc = &L->cfg->bus[b];
+	for (int k = 0; k < bc->ntx; k++)
+		if (bc->tx[k].id == f->id && bc->tx[k].ext == ext)
 			return true;
 	return false;
 }
