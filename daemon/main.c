@@ -616,6 +616,16 @@ int main(int argc, char **argv)
 		}
 	}
 	int status = 0;
+	if (check) {
+		/* Every frame contactd will ever send, bus by bus (nothing unless
+		 * configured; docs/safety.md); before the checks below, so that a
+		 * refusal is the last line. */
+		for (int b = 0; b < cfg.nbuses; b++) {
+			char tx[4096];
+			cdd_tx_describe(&cfg, b, L.rate_hz, tx, sizeof tx);
+			fputs(tx, stderr);
+		}
+	}
 	if (check && cfg.commands.enabled) {
 		/* The key is part of the configuration: check it as the start would. */
 		cdd_key k;
@@ -630,13 +640,6 @@ int main(int argc, char **argv)
 		status = 1;
 	}
 	if (check) {
-		/* Every frame contactd will ever send, bus by bus (nothing unless
-		 * configured; docs/safety.md). */
-		for (int b = 0; b < cfg.nbuses; b++) {
-			char tx[4096];
-			cdd_tx_describe(&cfg, b, L.rate_hz, tx, sizeof tx);
-			fputs(tx, stderr);
-		}
 		/* Not the configuration's fault, but the start would refuse it. */
 		if (cdd_lcm_route_check(&cfg, err, sizeof err))
 			fprintf(stderr, "note: on this host the start would be refused: %s\n", err);
