@@ -142,11 +142,25 @@ static int force_maps(int s, const double *q, double A[3][6][3], double B[7][3],
 static int push_loads(const synth_opts *o, const double *q, double dw[3][6], double dtau[7], char *err,
 		      size_t errlen)
 {
+	/* The maps at synth_q0 for each sensor a push can be on, made once per
+	 * process (three model loads each: the tests push many times). */
+	static double A_at[2][3][6][3], B_at[2][7][3];
+	static int have[2];
 	double A[3][6][3], B[7][3], M[3][3], f[3];
-	int s = o->push_ui ? 1 : 2;
-	int rc = force_maps(s, q, A, B, err, errlen);
-	if (rc)
-		return rc;
+	int s = o->push_ui ? 1 : 2, c = s - 1;
+	if (q != synth_q0 || !have[c]) {
+		int rc = force_maps(s, q, A, B, err, errlen);
+		if (rc)
+			return rc;
+		if (q == synth_q0) {
+			memcpy(A_at[c], A, sizeof A);
+			memcpy(B_at[c], B, sizeof B);
+			have[c] = 1;
+		}
+	} else {
+		memcpy(A, A_at[c], sizeof A);
+		memcpy(B, B_at[c], sizeof B);
+	}
 	for (int k = 3; k < 6; k++)
 		if (o->push_w[k] != 0) {
 			snprintf(err, errlen, "synth: a push is a force at the sensor's origin (no moment)");

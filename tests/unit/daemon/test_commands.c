@@ -440,6 +440,10 @@ START_TEST(t_attacker)
 	ck_assert_int_eq(cdd_cmd_mac(&key, &m, mac), 0);
 	handle(&m);
 	expect_ack(61, 0, "in the future");
+	/* The daemon started half a second ago (start() said a second before
+	 * it; on a loaded host the ticks since can take longer than the skew
+	 * allows, and the command would then be too old instead). */
+	C.auth.start_us = real_now() / 1000 - 500000;
 	fill(&m, mac, 62, "tool", "tare", "", 0, NULL);
 	m.utime = C.auth.start_us - 1000;
 	ck_assert_int_eq(cdd_cmd_mac(&key, &m, mac), 0);
