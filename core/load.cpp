@@ -800,9 +800,6 @@ void build(Ctx &c, const Cfg &cfg, cd_model &m)
     std::vector<Role> role(R.joints.size(), NONE);
     std::vector<int> joint_of(R.joints.size(), -1), sensor_of(R.joints.size(), -1);
     std::vector<double> locked_value(R.joints.size(), 0.0);
-    if (cfg.joints.size() > CD_MAX_JOINTS)
-        c.fail(CD_ERANGE, cfg.joint_lines[CD_MAX_JOINTS], "key 'model.joints': expected at most %d joints, got %zu",
-               CD_MAX_JOINTS, cfg.joints.size());
     if (cfg.sensors.size() > CD_MAX_SENSORS)
         c.fail(CD_ERANGE, cfg.sensors[CD_MAX_SENSORS].line,
                "key 'model.sensors': expected at most %d sensors, got %zu", CD_MAX_SENSORS, cfg.sensors.size());
@@ -922,6 +919,38 @@ void build(Ctx &c, const Cfg &cfg, cd_model &m)
             mesh_index[key] = col.mesh;
             m.meshes.push_back(std::move(tm));
         }
+
+    // Visual meshes: resolved for the viewers only (contactd-view, the
+    // exports); one that is not found is a note, and the viewers draw the
+    // link's collision shapes instead.
+    {
+        int missing = 0;
+        std::string first, first_why;
+        robot::Source at;
+        for (robot::Link &L : R.links)
+            for (robot::Visual &v : L.visuals) {
+                if (v.kind != "mesh")
+                    continue;
+                std::string w;
+                v.path = mesh::resolve(v.uri, dir_of(v.src.file), cfg.package_paths, &w);
+                FILE *f = v.path.empty() ? nullptr : fopen(v.path.c_str(), "rb");
+                if (f) {
+                    fclose(f);
+                    continue;
+                }
+                if (!v.path.empty())
+                    w = "cannot open '" + v.path + "': " + strerror(errno);
+                v.path.clear();
+                if (missing++ == 0) {
+                    first = v.uri;
+                    first_why = w;
+                    at = v.src;
+                }
+            }
+        if (missing)
+            c.diag.note(at.file, at.line, "%d visual mesh%s not found ('%s': %s): viewers draw the collision shapes",
+                        missing, missing > 1 ? "es" : "", first.c_str(), first_why.c_str());
+    }
 
     // Tree: depth-first from the root, so that every parent precedes its children.
     std::vector<std::vector<int>> child_joints(R.links.size());
@@ -1119,6 +1148,8 @@ void build(Ctx &c, const Cfg &cfg, cd_model &m)
 
     // Gains.
     c.file = yaml_file;
+    m.gain.assign(m.nbar, 0.0);
+    m.gain_detect.assign(m.nbar, 0.0);
     for (int i = 0; i < m.n; i++)
         m.gain[i] = cfg.gain_joints;
     for (int i = m.n; i < m.nbar; i++)
@@ -1169,6 +1200,7 @@ void build(Ctx &c, const Cfg &cfg, cd_model &m)
         m.gain_detect[i] = cfg.detect_gain > 0 ? cfg.detect_gain : m.gain[i];
     m.discretization = cfg.discretization;
     if (cfg.vf_type) {
+        m.vf_identity = false;
         if (!(cfg.vf_cutoff < 0.5 * cfg.rate_hz))
             c.fail(CD_EPARSE, 0, "key 'observer.velocity_filter.cutoff_hz': expected below half of rate_hz (%g Hz), "
                    "got %g Hz", 0.5 * cfg.rate_hz, cfg.vf_cutoff);

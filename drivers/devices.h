@@ -57,7 +57,10 @@
 extern "C" {
 #endif
 
-#define CD_MAX_JOINTS   16
+/* Joints a device set carries, and with it the daemon's fixed-size records
+ * (the core has no joint bound: cd_model_load takes any number). A G1
+ * humanoid has 29, a dual-arm cell 14; 64 leaves room for hands. */
+#define CD_MAX_JOINTS   64
 #define CD_FT_MAX_PARTS 6 /* messages one F/T sensor's gauges may span */
 
 /* The kinds of device.  A device's name (CD_NAME_MAX, common/limits.h) is
