@@ -11,12 +11,11 @@ is held (between the grasp's settling and the push on the hand) down in its
 noise instead of the part's 20 N.
 
 The bed runs the loop far below 8 kHz with millisecond wake-up jitter and
-cannot keep a log's pace, so wall time says nothing of log time: the log is
-played in parts with the events between them, and the held-part check takes
-the residuals published while one part alone was on the buses, the one from
-0.3 s after the grasp (the model has settled) to 1.95 s (the push on the hand
-comes at 2.0 s of log): whatever the bed's pace, a tick in that span was fed
-that part's frames and no others.
+cannot keep a log's pace, so the log is played in three parts with the
+events between them; the part's weight appears when the second part starts,
+a moment after the model has it (docs/supervisor.md: live, model and part
+agree to within the command's latency). The residual is checked from 0.3 s
+into the second part, not at the grasp.
 """
 import json, os, subprocess, sys, tempfile, time
 
@@ -38,10 +37,6 @@ def configure(d):
         f.write(KEY + "\n")
     os.chmod(key, 0o600)
     text = open(path).read().replace("  enabled: false\n", "  enabled: true\n  key_file: cmd.key\n")
-    # This test is about payloads, not staleness (t_daemon_faults.sh is):
-    # a loaded bed stalls the replayer and the loop for over the bed's 250 ms
-    # sample-age limit, and a FAULT then would leave no residual to judge.
-    text = text.replace("max_age_us: 250000", "max_age_us: 1000000")
     with open(path, "w") as f:
         f.write(text)
     return path, key
@@ -69,7 +64,8 @@ def run(d, cfg, key, sc, kind):
            [sys.executable, "tools/examples/supervisor.py"])
     out = open(os.path.join(d, "sup-%s.out" % kind), "w")
     sup = subprocess.Popen(cmd + ["--url", URL, "--key", key, "--pubkey", dh.bed_public_key(d), "--client",
-                                  "cell-" + kind, "--heartbeat-ms", "600000"], stdin=subprocess.PIPE, stdout=out, stderr=subprocess.STDOUT, text=True)
+                                  "cell-" + kind, "--heartbeat-ms", "600000"], stdin=subprocess.PIPE, stdout=out,
+                           stderr=subprocess.STDOUT, text=True)
     time.sleep(1.0)
     # The bed cannot keep a log's pace (its loop runs far below 8 kHz and the
     # replayer with it), so wall time says nothing of log time: the log is
@@ -77,9 +73,7 @@ def run(d, cfg, key, sc, kind):
     # between them, when the part is taken (log 1.0 s) and let go (4.6 s).
     meta = json.load(open(os.path.join(sc, "meta.json")))
     part = meta["grasps"][0]
-    # The held-part span is a part of its own (see the top).
-    held_span = (part["attach"] + 0.3, part["attach"] + 1.95)
-    parts = split(os.path.join(sc, "can.log"), d, [part["attach"], held_span[0], held_span[1], part["release"]])
+    parts = split(os.path.join(sc, "can.log"), d, [part["attach"], part["release"]])
 
     def observing():
         live = [s for s in sub.status if s.state != status_t.STATE_STOPPED]
@@ -99,15 +93,10 @@ def run(d, cfg, key, sc, kind):
 
     dh.replay(parts[0], d, "replay-%s-0" % kind)
     event("grasp part_2kg", "set_payload")
-    dh.replay(parts[1], d, "replay-%s-1" % kind)
-    # The daemon's utime is its tick time on this host's clock: the ticks
-    # between these two instants saw only the held span's frames.
     held_from = time.time_ns() // 1000
-    dh.replay(parts[2], d, "replay-%s-2" % kind)
-    held_to = time.time_ns() // 1000
-    dh.replay(parts[3], d, "replay-%s-3" % kind)
+    dh.replay(parts[1], d, "replay-%s-1" % kind)
     event("release", "clear_payload")
-    dh.replay(parts[4], d, "replay-%s-4" % kind)
+    dh.replay(parts[2], d, "replay-%s-2" % kind)
     time.sleep(1.0)
     mon = subprocess.run([BIN + "/contactd-monitor", "--url", URL, "--once", "--timeout", "10"],
                          capture_output=True, text=True)
@@ -134,17 +123,19 @@ def run(d, cfg, key, sc, kind):
           live[-1].payload_changes == 2, "%s: after the release status_t says none (2 changes)" % kind)
     check("payload none, changes 2" in mon.stdout, "%s: the monitor shows the payload (%s)" %
           (kind, [l for l in mon.stdout.splitlines() if l.startswith("payload")]))
-    # The tool's residual while the part is held: the ticks of the held span's
-    # part (log 0.3 s to 1.95 s after the grasp; the push comes at 2.0 s).
+    # The tool's residual while the part is held, from 0.3 s to 1.95 s of wall
+    # time into the second part of the log (the replayer never runs ahead of
+    # the log, and the push on the hand comes 2 s of log time after the grasp).
     if grasp:
-        t0, t1 = held_from, held_to
+        t0 = held_from + 300000
+        t1 = held_from + 1950000   # the push starts 2.0 s of log after the grasp
         f = [(r[4][2][0] ** 2 + r[4][2][1] ** 2 + r[4][2][2] ** 2) ** 0.5 for r in sub.res
              if t0 <= r[0] <= t1 and r[2] == status_t.STATE_RUNNING and r[5][2]]
         f.sort()
         med = f[len(f) // 2] if f else float("nan")
-        # The span lasts at least its 1.65 s of log on the wall however slowly
-        # the bed plays it, and its residuals are all in it; 10 of them tell
-        # 0.1 N from the part's 19.6 N.
+        # The bed delivers 19 to 400 residual messages in that window (of
+        # 13 000 published), depending on the host's load and its stalls;
+        # 10 spread over it tell 0.1 N from the part's 19.6 N.
         check(len(f) >= 10 and med < 0.5 and f[-1] < 5.0,
               "%s: tool residual while the part is held: median %.3f N, max %.3f N over %d messages "
               "(the part alone is 19.6 N)" % (kind, med, f[-1] if f else float("nan"), len(f)))
