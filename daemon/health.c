@@ -57,7 +57,6 @@ int cdd_problem_of_dev(int p)
 	case 2: return CDD_PROB_SATURATED;
 	case 3: return CDD_PROB_STUCK;
 	case 4: return CDD_PROB_PV;
-	case 5: return CDD_PROB_OVER_RANGE;
 	default: return CDD_PROB_FAULT_BITS;
 	}
 }
@@ -74,8 +73,6 @@ void cdd_problem_text(int problem, uint32_t bits, char *buf, size_t len)
 	case CDD_PROB_STUCK: snprintf(buf, len, "stuck"); break;
 	case CDD_PROB_PV: snprintf(buf, len, "position/velocity disagree"); break;
 	case CDD_PROB_SETTLING: snprintf(buf, len, "settling"); break;
-	case CDD_PROB_OVER_RANGE: snprintf(buf, len, "beyond its rated range"); break;
-	case CDD_PROB_UNSEEN: snprintf(buf, len, "not seen by the sensor above it"); break;
 	default: snprintf(buf, len, "problem %d", problem); break;
 	}
 }

@@ -64,8 +64,6 @@ typedef enum {
 	CDD_PROB_STUCK,
 	CDD_PROB_PV,                  /* joint position and velocity disagree */
 	CDD_PROB_SETTLING,            /* fresh again, not yet valid (sensor_settle_ms) */
-	CDD_PROB_OVER_RANGE,          /* drivers: CD_DEV_OVER_RANGE (a gauge beyond the rated range) */
-	CDD_PROB_UNSEEN,              /* its wrench not seen by the sensor above it (cross_check.h) */
 } cdd_problem;
 
 /* cdd_problem of a drivers CD_DEV_* code. */

@@ -25,9 +25,7 @@
  * reads its rail), when an F/T sensor's gauges stop changing (a frozen hub
  * keeps sending the same counts: real strain gauges always show noise), or
  * when a joint's position and velocity disagree (the position does not move
- * as the integral of the velocity says), or when an F/T gauge reads more
- * counts than any load within the sensor's rating gives (a broken bridge or
- * a drifted offset sitting short of the rail).  A frame whose counter repeats the
+ * as the integral of the velocity says).  A frame whose counter repeats the
  * previous one carries no new sample: it is counted and not used, so a hub
  * that repeats itself goes stale.  The daemon's health machine turns each
  * problem into an invalid joint or sensor.
@@ -93,8 +91,6 @@ typedef struct cd_dev_checks {
 	int64_t    pv_window_ns; /* joint: memory of that comparison (leaky sum time constant) */
 	int64_t    pv_period_ns; /* joint: the sender's sampling period (0: from the stamps) */
 	double accel_limit; /* joint: largest plausible |Δv|/Δt between samples, rad/s² or m/s² (0 off) */
-	double gauge_limit; /* F/T: |gauge - zero| beyond this (raw counts) is beyond the sensor's
-	                       rated range: no load it is calibrated for gives it (0 off) */
 } cd_dev_checks;
 
 /* cd_*_sample.problem */
@@ -104,7 +100,6 @@ enum {
 	CD_DEV_SATURATED = 2,   /* a value at or near its range end */
 	CD_DEV_STUCK = 3,       /* F/T gauges frozen */
 	CD_DEV_PV_MISMATCH = 4, /* joint position and velocity disagree */
-	CD_DEV_OVER_RANGE = 5,  /* F/T gauge beyond its rated range (gauge_limit) */
 };
 
 typedef struct cd_joint_config {
