@@ -44,18 +44,28 @@ static double now_s(void)
 
 /* The residuals arrive at up to 8 kHz, possibly on the robot PC that runs the
  * real-time loop: the handlers only keep the newest raw message (one memcpy,
- * no allocation once the buffer has grown); decoding happens at display rate. */
+ * no allocation once the buffer has grown); decoding happens at display rate.
+ * Each message is checked (cdl_check, a bounds walk that allocates nothing)
+ * as it arrives, so one that does not check is counted even when a good one
+ * follows before the next display, and never replaces the last good one. */
 typedef struct {
+	const cdl_type *type;
 	void *buf;
 	size_t len, cap;
 	int64_t count;
 	double t;
 	int64_t taken;    /* count at the last decode */
+	long bad;         /* messages that did not check */
+	char why[160];    /* the last one's reason */
 } raw_slot;
 
 static void on_raw(const cdw_msg *rb, void *u)
 {
 	raw_slot *r = u;
+	if (cdl_check(r->type, rb->data, rb->len, r->why, sizeof r->why) != 0) {
+		r->bad++;
+		return;
+	}
 	if (rb->len > r->cap) {
 		void *nb = realloc(r->buf, rb->len);
 		if (!nb)
@@ -69,10 +79,8 @@ static void on_raw(const cdw_msg *rb, void *u)
 	r->t = now_s();
 }
 
-/* Decodes what arrived since the last call into the view, checked first
- * (lcm_types/lcm_check.h: a crafted length cannot reach the decoder). A
- * message that does not check (another type on the channel, or a malformed
- * one) is counted and reported. */
+/* Decodes what arrived since the last call into the view, checked again
+ * (lcm_types/lcm_check.h: a crafted length cannot reach the decoder). */
 static void take(cdt_view *v, raw_slot *st, raw_slot *re, raw_slot *co, long *bad)
 {
 	char why[160];
@@ -146,14 +154,21 @@ static int parse_positive(const char *opt, const char *s, double *out)
 
 /* What was refused so far: messages that are not their channel's type, and
  * datagrams that were not valid LCM (by reason). */
-static void report_bad(const cdw_rx *rx, long bad)
+static long slots_bad(const raw_slot *st, const raw_slot *re, const raw_slot *co, long bad)
+{
+	return bad + st->bad + re->bad + co->bad;
+}
+
+static void report_bad(const cdw_rx *rx, const raw_slot *st, const raw_slot *re, const raw_slot *co,
+		       const cdt_lcmconf *lc, long bad)
 {
 	const cdw_stats *s = cdw_rx_stats(rx);
 	uint64_t wb = cdw_stats_bad(s);
-	if (!bad && !wb)
+	long nb = slots_bad(st, re, co, bad);
+	if (!nb && !wb)
 		return;
 	fprintf(stderr, "contactd-monitor: %ld messages did not decode (another type on these channels?), "
-		"%llu datagrams were not valid LCM", bad, (unsigned long long)wb);
+		"%llu datagrams were not valid LCM", nb, (unsigned long long)wb);
 	const char *sep = " (";
 	for (int i = 0; i < CDW_DROP_N; i++)
 		if (i != CDW_DROP_UNSUBSCRIBED && s->drops[i]) {
@@ -161,6 +176,11 @@ static void report_bad(const cdw_rx *rx, long bad)
 			sep = "; ";
 		}
 	fprintf(stderr, "%s\n", *sep == ';' ? ")" : "");
+	const raw_slot *sl[3] = { st, re, co };
+	const char *ch[3] = { lc->status, lc->residual, lc->contacts };
+	for (int i = 0; i < 3; i++)
+		if (sl[i]->bad)
+			fprintf(stderr, "contactd-monitor: %s: %ld refused, the last: %s\n", ch[i], sl[i]->bad, sl[i]->why);
 }
 
 int main(int argc, char **argv)
@@ -250,7 +270,8 @@ int main(int argc, char **argv)
 	snprintf(v.ch_status, sizeof v.ch_status, "%s", lc.status);
 	snprintf(v.ch_residual, sizeof v.ch_residual, "%s", lc.residual);
 	snprintf(v.ch_contacts, sizeof v.ch_contacts, "%s", lc.contacts);
-	raw_slot st = { 0 }, re = { 0 }, co = { 0 };
+	raw_slot st = { .type = &cdl_contactd_status_t }, re = { .type = &cdl_contactd_residual_t },
+		 co = { .type = &cdl_contactd_contacts_t };
 	long bad = 0, bad_reported = 0;
 	if (cdw_rx_subscribe(rx, lc.status, on_raw, &st) || cdw_rx_subscribe(rx, lc.residual, on_raw, &re) ||
 	    cdw_rx_subscribe(rx, lc.contacts, on_raw, &co)) {
@@ -322,7 +343,7 @@ int main(int argc, char **argv)
 			if (!done && now - t0 < timeout)
 				continue;
 			take(&v, &st, &re, &co, &bad);
-			report_bad(rx, bad);
+			report_bad(rx, &st, &re, &co, &lc, bad);
 			cdt_view_tick_rate(&v, now);
 			if (json)
 				cdt_view_json(stdout, &v, now);
@@ -343,9 +364,9 @@ int main(int argc, char **argv)
 		if (next < now)
 			next = now + interval;
 		take(&v, &st, &re, &co, &bad);
-		long nb = bad + (long)cdw_stats_bad(cdw_rx_stats(rx));
+		long nb = slots_bad(&st, &re, &co, bad) + (long)cdw_stats_bad(cdw_rx_stats(rx));
 		if (nb != bad_reported) {
-			report_bad(rx, bad);
+			report_bad(rx, &st, &re, &co, &lc, bad);
 			bad_reported = nb;
 		}
 		cdt_view_tick_rate(&v, now);
