@@ -252,6 +252,13 @@ int cdd_loop_init(cdd_loop *L, const cdd_config *cfg, const cd_model *model, boo
 	for (int g = 0; g < cd_model_segment_count(model) && g < CD_MAX_SEGMENTS; g++)
 		cd_ws_contact_thresholds(L->ws, g, L->thresholds[g]);
 	L->prev_state = CDD_STATE_INIT;
+	L->in.q = L->in_q;
+	L->in.qd = L->in_qd;
+	L->in.tau = L->in_tau;
+	L->out_scratch.r_joint = L->scratch_rj;
+	L->out_scratch.r_joint_detect = L->scratch_rjd;
+	L->out_held.r_joint = L->held_rj;
+	L->out_held.r_joint_detect = L->held_rjd;
 	L->out = &L->out_scratch;
 	/* The workspace starts with payloads.active (cd_ws_new). */
 	L->payload_source = cd_model_payload_startup(model) >= 0 ? CDD_PAYLOAD_PRESET : CDD_PAYLOAD_NONE;
@@ -983,6 +990,28 @@ static int64_t joint_sample_time(const cdd_loop *L)
 	return t == INT64_MAX ? 0 : t;
 }
 
+/* An output of no step: zeros, its joint arrays kept where they are. */
+static void clear_output(cd_output *out, int njoints)
+{
+	double *rj = out->r_joint, *rjd = out->r_joint_detect;
+	memset(out, 0, sizeof *out);
+	out->r_joint = rj;
+	out->r_joint_detect = rjd;
+	memset(rj, 0, (size_t)njoints * sizeof(double));
+	memset(rjd, 0, (size_t)njoints * sizeof(double));
+}
+
+/* dst = src, joint arrays copied into dst's own (the struct holds pointers). */
+static void copy_output(cd_output *dst, const cd_output *src, int njoints)
+{
+	double *rj = dst->r_joint, *rjd = dst->r_joint_detect;
+	memcpy(dst, src, sizeof *dst);
+	dst->r_joint = rj;
+	dst->r_joint_detect = rjd;
+	memcpy(rj, src->r_joint, (size_t)njoints * sizeof(double));
+	memcpy(rjd, src->r_joint_detect, (size_t)njoints * sizeof(double));
+}
+
 void cdd_loop_tick(cdd_loop *L, int64_t t_ns, int64_t age_ns)
 {
 	cdd_record *rec = cdd_ring_reserve(&L->ring);
@@ -991,6 +1020,10 @@ void cdd_loop_tick(cdd_loop *L, int64_t t_ns, int64_t age_ns)
 		rec = &scratch;      /* still run the tick; the record is dropped below */
 	/* The step's output goes straight into the record (4 KB not copied). */
 	cd_output *out = rec == &scratch ? &L->out_scratch : &rec->out;
+	if (out == &rec->out) {
+		out->r_joint = rec->r_joint;
+		out->r_joint_detect = rec->r_joint_detect;
+	}
 	L->out = out;
 	L->t_out = t_ns;
 	latch_flush(L);
@@ -1065,7 +1098,7 @@ void cdd_loop_tick(cdd_loop *L, int64_t t_ns, int64_t age_ns)
 	bool hold = L->cfg->rt.step_on_samples && L->stepped_before && ho.run_observer && !ho.reset_observer &&
 		    sample_t <= L->last_step_sample;
 	if (hold) {
-		memcpy(out, &L->out_held, sizeof *out);
+		copy_output(out, &L->out_held, L->njoints);
 		rec->stepped = 1;
 		rec->held = 1;
 		L->held_ticks++;
@@ -1085,17 +1118,17 @@ void cdd_loop_tick(cdd_loop *L, int64_t t_ns, int64_t age_ns)
 			rec->stepped = 1;
 			rec->dt = dt;
 			if (L->cfg->rt.step_on_samples)
-				memcpy(&L->out_held, out, sizeof *out);
+				copy_output(&L->out_held, out, L->njoints);
 		} else {
 			L->step_errors++;
 			cdd_health_out hf;
 			cdd_health_fault(&L->health, CDD_CAUSE_STEP_ERROR, -1, L->tick, &hf);
 			if (hf.transition && !ho.transition)
 				ho = hf;
-			memset(out, 0, sizeof *out);
+			clear_output(out, L->njoints);
 		}
 	} else {
-		memset(out, 0, sizeof *out);
+		clear_output(out, L->njoints);
 	}
 
 	/* An invalid sensor invalidates its segment and the one above it, whose
@@ -1186,7 +1219,11 @@ void cdd_loop_tick(cdd_loop *L, int64_t t_ns, int64_t age_ns)
 	cd_devset_stats_get(L->ds, &dst);
 	rec->unknown_frames = dst.unknown_id;
 	memcpy(rec->thresholds, L->thresholds, sizeof rec->thresholds);
-	rec->in = L->in;
+	memcpy(rec->in.q, L->in.q, (size_t)L->njoints * sizeof(double));
+	memcpy(rec->in.qd, L->in.qd, (size_t)L->njoints * sizeof(double));
+	memcpy(rec->in.tau, L->in.tau, (size_t)L->njoints * sizeof(double));
+	memcpy(rec->in.wrench, L->in.wrench, sizeof rec->in.wrench);
+	rec->in.dt = L->in.dt;
 	rec->wake_ns = L->last_wake_ns;
 	rec->compute_ns = L->last_compute_ns;
 	rec->overruns = L->overruns;

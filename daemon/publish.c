@@ -152,7 +152,7 @@ static void publish_residual(cdd_pub *P, const cdd_record *r)
 	m.state = r->state;
 	m.njoints = nj;
 	m.joint_names = jn;
-	m.joint_residual = (double *)r->out.r_joint;
+	m.joint_residual = (double *)r->r_joint;
 	m.q = (double *)r->in.q;
 	m.qd = (double *)r->in.qd;
 	m.tau = (double *)r->in.tau;
@@ -877,8 +877,10 @@ static void handle_identification(cdd_pub *P, const cdd_tare_result *t)
 	int64_t tn = P->have_last ? P->last.t_ns : 0;
 	if (!t->add || P->id_nposes >= CDD_ID_POSES)
 		P->id_nposes = 0;
+	double *q = P->id_q[P->id_nposes];
 	cd_payload_pose *pose = &P->id_poses[P->id_nposes++];
-	memcpy(pose->q, t->mean_q, sizeof pose->q);
+	memcpy(q, t->mean_q, sizeof P->id_q[0]);
+	pose->q = q;
 	memcpy(pose->wrench, t->mean_w, sizeof pose->wrench);
 	cd_payload p;
 	cd_payload_fit fit;

@@ -30,15 +30,16 @@
 // devices are not the simulator's ticks (rig_cots). Ticks are still counted
 // in the simulator's (125 us); a detection is at the loop tick's time.
 #include <algorithm>
-#include <memory>
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
+#include <memory>
 #include <string>
 #include <vector>
 
 #include "core/contactd_core.h"
 #include "core/detect.hpp"
+#include "core/step_io.hpp"
 #include "core/dynamics.hpp"
 #include "tests/paper/daemon_path.h"
 #include "tests/sim/can_out.hpp"
@@ -56,7 +57,7 @@ cd_model* load_model(const std::string& rig) {
 }
 
 void to_input(const Tick& t, int n, int ns, double rate, cd_input& in) {
-  in = cd_input{};
+  memset(in.wrench, 0, sizeof in.wrench);
   for (int j = 0; j < n; j++) {
     in.q[j] = t.q_meas[j];
     in.qd[j] = t.qd_meas[j];
@@ -211,8 +212,8 @@ int steps(const std::string& rig, const std::string& sites_file, const std::stri
   for (size_t i = 0; i < nf; i++) k0[i] = (long)std::ceil(sc.forces[i].profile.t0 * rate - 1e-9);
   JointDetector jd(m);
   Tick tk;
-  cd_output o0;
-  cd_input in;
+  cd::StepOutput o0(n);
+  cd::StepInput in(n);
   long N = s.ticks(), false_other = 0;
   std::unique_ptr<DaemonRun> dr;
   if (g_daemon) dr.reset(new DaemonRun(rig, s));
@@ -335,8 +336,8 @@ int free_motion(const std::string& rig, const std::string& scen, const std::stri
   std::vector<double> jmax(n, 0);
   double jx = 0;
   Tick t;
-  cd_output o0;
-  cd_input in;
+  cd::StepOutput o0(n);
+  cd::StepInput in(n);
   long N = s.ticks();
   const long settle = (long)(0.5 * sc.rate_hz);  // the observer's start (p̄(0) is the first sample)
   std::unique_ptr<DaemonRun> dr;
