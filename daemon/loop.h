@@ -31,6 +31,7 @@
 #include "daemon/health.h"
 #include "daemon/hist.h"
 #include "daemon/ring.h"
+#include "daemon/transmit.h"
 #include "drivers/can_bus.h"
 #include "drivers/candump.h"
 #include "drivers/dbc.h"
@@ -42,6 +43,9 @@ typedef struct {
 	uint64_t drops;         /* kernel queue overflows */
 	uint64_t errors;        /* error frames + read errors */
 	uint64_t bad;           /* frames the devices refused (length, kind) */
+	uint64_t tx_frames;     /* frames sent (the transmit phase) */
+	uint64_t tx_unsent;     /* frames that could not be sent, any reason */
+	uint64_t tx_full;       /* ... of which because the queue was full */
 	uint64_t wrong;         /* frames of a message this bus does not carry (refused) */
 	uint64_t refuted;       /* bus-off reports the bus's own traffic contradicted */
 	int8_t state;           /* cd_bus_state, or -1 offline */
@@ -77,6 +81,10 @@ typedef struct {
 	uint32_t sensor_bits[CD_MAX_SENSORS];
 	uint64_t joint_gaps[CD_MAX_JOINTS], joint_repeats[CD_MAX_JOINTS];   /* counter */
 	uint64_t sensor_gaps[CD_MAX_SENSORS], sensor_repeats[CD_MAX_SENSORS];
+	uint64_t joint_torn[CD_MAX_JOINTS], sensor_torn[CD_MAX_SENSORS];   /* samples dropped incomplete */
+	uint64_t joint_boots[CD_MAX_JOINTS], sensor_boots[CD_MAX_SENSORS]; /* CANopen boot-ups */
+	uint8_t held;             /* timebase samples: no new joint sample; the last step's output */
+	uint64_t held_ticks;      /* ... such ticks so far */
 	uint64_t future_stamps, clock_steps;
 	uint64_t unknown_frames;  /* frames of ids the DBC does not know (offline: logs) */
 	double thresholds[CD_MAX_SEGMENTS][4];   /* detection levels in force (cd_ws_contact_thresholds) */
@@ -209,6 +217,9 @@ typedef struct cdd_loop {
 	double period_ns;
 	double rate_hz;
 
+	/* Frames sent (the transmit phase). */
+	cdd_tx tx;
+
 	/* Frame sources. */
 	bool live;
 	int nbuses;
@@ -217,6 +228,7 @@ typedef struct cdd_loop {
 	cd_frame *fbuf;                    /* max_frames_per_tick frames */
 	int fbuf_len;
 	const cd_frame *log;               /* offline: frames, sorted within each run */
+	bool log_borrowed;                 /* cdd_loop_set_frames: the caller's, not freed here */
 	size_t nlog, logpos, logend;       /* offline: the run being replayed ends at logend */
 	uint64_t unmapped;
 	uint64_t skipped_gaps;             /* offline: gaps jumped over (CDD_REPLAY_SKIP_NS) */
@@ -231,9 +243,13 @@ typedef struct cdd_loop {
 	                                      out_scratch): valid until the next tick */
 	cd_output out_scratch;             /* the output when the record ring is full */
 	double scratch_rj[CD_MAX_JOINTS], scratch_rjd[CD_MAX_JOINTS]; /* out_scratch's joint arrays */
+	cd_output out_held;                /* timebase samples: the last step's output, for held ticks */
+	double held_rj[CD_MAX_JOINTS], held_rjd[CD_MAX_JOINTS];       /* out_held's joint arrays */
 	int64_t tick;
 	int64_t t_out;                     /* output-clock time of the tick in progress */
 	int64_t last_step_mono;
+	int64_t last_step_sample;          /* timebase samples: the joint samples' time at the last step */
+	uint64_t held_ticks;               /* timebase samples: ticks without a new joint sample */
 	bool stepped_before;
 	uint64_t overruns, resets, step_errors;
 	cdd_bus_counters bc[CDD_MAX_BUSES];
@@ -299,6 +315,15 @@ int cdd_loop_open_buses(cdd_loop *L, char *report, size_t replen);
  * refuse with "FILE:LINE: ...", running out of memory with -ENOMEM. Returns 0
  * or a negative errno. Not real-time. The frames are owned by L. */
 int cdd_loop_load_log(cdd_loop *L, const char *path, char *err, size_t errlen);
+
+/* Offline, frames handed over as they come (an in-process simulation rather
+ * than a log): the next cdd_loop_tick drains those of f[0..n) stamped up to
+ * its time, in order; the rest wait for the next call. f is borrowed, not
+ * owned, and must stay valid until then. Replaces a loaded log. Not RT. */
+void cdd_loop_set_frames(cdd_loop *L, const cd_frame *f, size_t n);
+
+/* How many frames of the last cdd_loop_set_frames the ticks have drained. */
+size_t cdd_loop_frames_taken(const cdd_loop *L);
 
 /* One tick: t_ns is the output clock (messages' utime), age_ns the age clock
  * (sample ages, the observer's dt; see the top of this file). Live: drains the

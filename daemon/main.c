@@ -611,7 +611,9 @@ int main(int argc, char **argv)
 	cdd_config_warn_model(&cfg, model, L.ws);
 	/* What the DBC reader read its own way (it changes decoding). */
 	for (uint32_t w = 0; w < L.dbc.n_warnings; w++)
-		cdd_config_warn(&cfg, "%s:%u: %s%s", cfg.dbc_path, L.dbc.warnings[w].line, L.dbc.warnings[w].text,
+		cdd_config_warn(&cfg, "%s:%u: %s%s",
+				L.dbc.warnings[w].source ? L.dbc.warnings[w].source : cfg.dbc_path,
+				L.dbc.warnings[w].line, L.dbc.warnings[w].text,
 				L.dbc.warnings[w].count > 1 ? " (and more like it)" : "");
 	if (!quiet || check) {
 		fputs(report, stderr);
@@ -622,6 +624,16 @@ int main(int argc, char **argv)
 		}
 	}
 	int status = 0;
+	if (check) {
+		/* Every frame contactd will ever send, bus by bus (nothing unless
+		 * configured; docs/safety.md); before the checks below, so that a
+		 * refusal is the last line. */
+		for (int b = 0; b < cfg.nbuses; b++) {
+			char tx[4096];
+			cdd_tx_describe(&cfg, b, L.rate_hz, tx, sizeof tx);
+			fputs(tx, stderr);
+		}
+	}
 	if (check && cfg.commands.enabled) {
 		/* The key is part of the configuration: check it as the start would. */
 		cdd_key k;

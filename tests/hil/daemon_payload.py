@@ -4,19 +4,23 @@ the grasp scenario (tests/scenarios/grasp.yaml: a 2 kg part taken at 1.0 s of
 log time, let go at 4.6 s) put on the buses by the replayer while an example
 supervisor, C and then Python, acts as the cell controller: the gripper
 events "grasp part_2kg" and "release" reach its stdin at those log times and
-it sends the signed set_payload / clear_payload. Checked: both acks with the
-values applied, status_t's payload and source while the part is held and
-none after, the monitor showing it, and the tool's residual while the part
-is held (between the grasp's settling and the push on the hand) down in its
-noise instead of the part's 20 N.
+it sends the signed set_payload / clear_payload. Checked live: both acks with
+the values applied, status_t's payload and source while the part is held and
+none after, the monitor showing it, and the tool's residual while the part is
+held below half the part's 20 N (the model has it).
 
-The bed runs the loop far below 8 kHz with millisecond wake-up jitter and
-cannot keep a log's pace, so wall time says nothing of log time: the log is
-played in parts with the events between them, and the held-part check takes
-the residuals published while one part alone was on the buses, the one from
-0.3 s after the grasp (the model has settled) to 1.95 s (the push on the hand
-comes at 2.0 s of log): whatever the bed's pace, a tick in that span was fed
-that part's frames and no others.
+How well the model has it is not judged live. The bed cannot keep a log's
+pace: its loop runs at a few hundred to a few thousand ticks a second
+against the log's 8000, each tick stepping the observer over milliseconds
+with the one sample it has, and the tool's residual then reads about 3 N
+(3.2 N on an idle host) where an 8 kHz loop reads 0.03 N: that measures the
+bed's CPU, not the daemon. So the accuracy is judged on the same log at the
+sender's timing: `contactd --replay` of it with the same set_payload and
+clear_payload at the same log times (--commands), through the same loop and
+command layer; the tool's residual while the part is held (0.3 s to 1.95 s
+after the grasp: the model has settled, the push on the hand comes at 2.0 s)
+must stay below 0.5 N (median) and 5 N (max), and above 10 N without the
+commands (the negative control).
 """
 import json, os, subprocess, sys, tempfile, time
 
@@ -145,15 +149,59 @@ def run(d, cfg, key, sc, kind):
         # The span lasts at least its 1.65 s of log on the wall however slowly
         # the bed plays it, and its residuals are all in it; 10 of them tell
         # 0.1 N from the part's 19.6 N.
-        check(len(f) >= 10 and med < 0.5 and f[-1] < 5.0,
-              "%s: tool residual while the part is held: median %.3f N, max %.3f N over %d messages "
-              "(the part alone is 19.6 N)" % (kind, med, f[-1] if f else float("nan"), len(f)))
+        # Live, the model has the part (its 19.6 N is gone); how well is
+        # judged on the delivered frames below (see the top).
+        check(len(f) >= 10 and med < 0.5 * 19.6,
+              "%s: live tool residual while the part is held: median %.3f N, max %.3f N over %d messages "
+              "(the part alone is 19.6 N; the bed's loop, not the daemon, sets how far below)" %
+              (kind, med, f[-1] if f else float("nan"), len(f)))
+
+
+def rig_accuracy(d, cfg, sc, part):
+    """The tool's residual while the part is held, the log at the sender's
+    timing with the cell's commands at the same log times (see the top)."""
+    log = os.path.join(sc, "can.log")
+    with open(log) as f:
+        t_first = float(f.readline().split()[0][1:-1])
+    cmds = os.path.join(d, "cell-commands.yaml")
+    with open(cmds, "w") as f:
+        f.write("commands:\n  - {t: %.6f, command: set_payload, target: part_2kg}\n"
+                "  - {t: %.6f, command: clear_payload}\n" % (part["attach"], part["release"]))
+
+    def held_residuals(tag, commands):
+        """The tool's residual at the held span's ticks, and the acks."""
+        out = os.path.join(d, "rig-%s.jsonl" % tag)
+        r = subprocess.run([BIN + "/contactd", "--config", cfg, "--replay", log, "--output", out,
+                            "--streams", "none,residuals/8,events", "--quiet"] + commands,
+                           capture_output=True, text=True)
+        check(r.returncode == 0, "contactd --replay of the log, %s (%s)" % (tag, r.stderr.strip()[-300:]))
+        if r.returncode != 0:
+            return [], []
+        recs = [json.loads(line) for line in open(out)]
+        ee = recs[0]["sensors"].index("ee_ft")   # the header names them
+        lo, hi = t_first + part["attach"] + 0.3, t_first + part["attach"] + 1.95
+        f = sorted(sum(x ** 2 for x in rec["sensors"][ee]["r"][:3]) ** 0.5 for rec in recs
+                   if rec["type"] == "residual" and lo <= rec["t"] <= hi and rec["state"] == "RUNNING")
+        return f, [(a["command"], a["success"], a["reason"]) for a in recs if a["type"] == "ack"]
+
+    f, _ = held_residuals("no-commands", [])
+    med = f[len(f) // 2] if f else float("nan")
+    check(len(f) > 1000 and med > 10.0, "negative control: without set_payload the held part reads %.2f N "
+          "(%d ticks)" % (med, len(f)))
+    f, acks = held_residuals("cell", ["--commands", cmds])
+    check([a[:2] for a in acks] == [("set_payload", True), ("clear_payload", True)],
+          "the replay took set_payload and clear_payload (%s)" % [a[2] for a in acks])
+    med = f[len(f) // 2] if f else float("nan")
+    check(len(f) > 1000 and med < 0.5 and f[-1] < 5.0,
+          "tool residual at the sender's timing while the part is held: median %.3f N, max %.3f N over %d "
+          "ticks (the part alone is 19.6 N)" % (med, f[-1] if f else float("nan"), len(f)))
 
 
 def main():
     with tempfile.TemporaryDirectory(prefix="cdd-hil-") as d:
         cfg, key = configure(d)
         sc = dh.scenario("grasp", d)
+        rig_accuracy(d, cfg, sc, json.load(open(os.path.join(sc, "meta.json")))["grasps"][0])
         for kind in ("C", "Python"):
             run(d, cfg, key, sc, kind)
     if dh.FAILS:
