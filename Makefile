@@ -211,6 +211,8 @@ fuzz: $(FUZZERS)
 # sysusers entry go where systemd looks under PREFIX (/usr/local/lib/... and
 # /usr/lib/... both are); the Debian package puts the unit in /lib/systemd/system.
 RIG_FILES     := config/rig.urdf config/rig.dbc config/rig.yaml config/rig-protocol.md config/LICENSE.panda
+# The device profiles (docs/devices.md), as data to start a configuration from.
+PROFILE_DIRS  := $(patsubst %/,%,$(sort $(dir $(wildcard config/profiles/*/*))))
 DOC_FILES     := README.md $(sort $(wildcard docs/*.md docs/*.png))
 SYSTEMDUNITDIR ?= $(PREFIX)/lib/systemd/system
 SYSUSERSDIR   ?= $(PREFIX)/lib/sysusers.d
@@ -230,6 +232,8 @@ install: install-built
 	install -m 644 $(RIG_FILES) $(DESTDIR)$(PREFIX)/share/contactd/
 	install -m 644 config/rig.yaml $(DESTDIR)/etc/contactd/contactd.yaml.example
 	install -m 644 config/rig.urdf config/rig.dbc $(DESTDIR)/etc/contactd/
+	for d in $(PROFILE_DIRS); do t=$(DESTDIR)$(PREFIX)/share/contactd/$${d#config/}; \
+	  install -d $$t && install -m 644 $$(find $$d -maxdepth 1 -type f) $$t/ || exit 1; done
 	sed 's|@PREFIX@|$(PREFIX)|g' config/contactd.service > $(DESTDIR)$(SYSTEMDUNITDIR)/contactd.service
 	chmod 644 $(DESTDIR)$(SYSTEMDUNITDIR)/contactd.service
 	install -m 644 config/contactd.sysusers $(DESTDIR)$(SYSUSERSDIR)/contactd.conf

@@ -34,7 +34,7 @@ check "no @PREFIX@ left in the unit" "! grep -q '@PREFIX@' '$unit'"
 for d in NoNewPrivileges=yes ProtectSystem=strict ProtectHome=yes PrivateTmp=yes PrivateDevices=yes \
          ProtectKernelModules=yes ProtectKernelLogs=yes ProtectKernelTunables=yes ProtectControlGroups=yes \
          ProtectClock=yes RestrictNamespaces=yes MemoryDenyWriteExecute=yes LockPersonality=yes \
-         RestrictSUIDSGID=yes IPAddressDeny=any 'IPAddressAllow=localhost multicast' SystemCallArchitectures=native \
+         RestrictSUIDSGID=yes IPAddressDeny=any 'IPAddressAllow=localhost multicast 0.0.0.0/32' SystemCallArchitectures=native \
          'SystemCallFilter=@system-service' 'CapabilityBoundingSet=CAP_SYS_NICE CAP_IPC_LOCK' \
          'RestrictAddressFamilies=AF_CAN AF_INET AF_UNIX'; do
   check "unit: $d" "grep -qx '$d' '$unit'"
@@ -49,6 +49,10 @@ else
 fi
 for f in rig.yaml rig.urdf rig.dbc rig-protocol.md LICENSE.panda; do
   check "share/contactd/$f" "[ -f '$dest/opt/cdtest/share/contactd/$f' ]"
+done
+# The device profiles, file for file as in the tree.
+for f in config/profiles/*/*; do
+  check "share/contactd/${f#config/}" "cmp -s '$f' '$dest/opt/cdtest/share/contactd/${f#config/}'"
 done
 check "sysusers entry lib/sysusers.d/contactd.conf" "grep -q '^u contactd ' '$dest/opt/cdtest/lib/sysusers.d/contactd.conf'"
 check "unit Documentation= is the installed docs/service.md" \

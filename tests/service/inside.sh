@@ -271,9 +271,11 @@ check "the shipped filter (localhost multicast) lets LCM through" [ -n "$st" ]
 rc=$(send_command 10)
 check "the shipped filter lets a local supervisor's command in and its ack out (exit $rc: $(tr '\n' ' ' < "$D/command.out"))" \
   bash -c "[ $rc = 0 ] || [ $rc = 1 ]"
-ipfilter "IPAddressAllow=multicast"
+# Positive control: without 0.0.0.0 (a local sender's source address to a
+# group on lo) the status still arrives but the command is lost.
+ipfilter "IPAddressAllow=localhost multicast"
 st=$(monitor 20); rc=$(send_command 5)
-check "positive control: IPAddressAllow=multicast alone, the status still arrives but the command is lost (exit $rc)" \
+check "positive control: IPAddressAllow=localhost multicast, the status still arrives but the command is lost (exit $rc)" \
   bash -c "[ -n '${st:0:1}' ] && [ $rc = 2 ]"
 rm -f /run/systemd/system/contactd.service.d/50-test-ipfilter.conf
 systemctl daemon-reload; systemctl restart contactd; wait_for 60 active
