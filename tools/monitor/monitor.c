@@ -52,9 +52,10 @@ typedef struct {
 	const cdl_type *type;
 	void *buf;
 	size_t len, cap;
-	int64_t count;
+	int64_t count;    /* messages received */
+	int64_t good;     /* of them, the ones that checked; buf holds the newest */
 	double t;
-	int64_t taken;    /* count at the last decode */
+	int64_t taken;    /* good at the last decode */
 	long bad;         /* messages that did not check */
 	char why[160];    /* the last one's reason */
 } raw_slot;
@@ -62,8 +63,11 @@ typedef struct {
 static void on_raw(const cdw_msg *rb, void *u)
 {
 	raw_slot *r = u;
-	if (cdl_check(r->type, rb->data, rb->len, r->why, sizeof r->why) != 0) {
+	r->count++;
+	char why[sizeof r->why];   /* cdl_check clears it: a good message must not erase the last reason */
+	if (cdl_check(r->type, rb->data, rb->len, why, sizeof why) != 0) {
 		r->bad++;
+		memcpy(r->why, why, sizeof why);
 		return;
 	}
 	if (rb->len > r->cap) {
@@ -75,7 +79,7 @@ static void on_raw(const cdw_msg *rb, void *u)
 	}
 	memcpy(r->buf, rb->data, rb->len);
 	r->len = rb->len;
-	r->count++;
+	r->good++;
 	r->t = now_s();
 }
 
@@ -84,7 +88,7 @@ static void on_raw(const cdw_msg *rb, void *u)
 static void take(cdt_view *v, raw_slot *st, raw_slot *re, raw_slot *co, long *bad)
 {
 	char why[160];
-	if (st->count != st->taken) {
+	if (st->good != st->taken) {
 		contactd_status_t m;
 		if (contactd_status_t_decode_checked(st->buf, (int)st->len, &m, why, sizeof why) == 0) {
 			cdt_view_put_status(v, &m, st->t);
@@ -92,9 +96,9 @@ static void take(cdt_view *v, raw_slot *st, raw_slot *re, raw_slot *co, long *ba
 		} else {
 			(*bad)++;
 		}
-		st->taken = st->count;
+		st->taken = st->good;
 	}
-	if (re->count != re->taken) {
+	if (re->good != re->taken) {
 		contactd_residual_t m;
 		if (contactd_residual_t_decode_checked(re->buf, (int)re->len, &m, why, sizeof why) == 0) {
 			cdt_view_put_residual(v, &m, re->t);
@@ -102,9 +106,9 @@ static void take(cdt_view *v, raw_slot *st, raw_slot *re, raw_slot *co, long *ba
 		} else {
 			(*bad)++;
 		}
-		re->taken = re->count;
+		re->taken = re->good;
 	}
-	if (co->count != co->taken) {
+	if (co->good != co->taken) {
 		contactd_contacts_t m;
 		if (contactd_contacts_t_decode_checked(co->buf, (int)co->len, &m, why, sizeof why) == 0) {
 			cdt_view_put_contacts(v, &m, co->t);
@@ -112,7 +116,7 @@ static void take(cdt_view *v, raw_slot *st, raw_slot *re, raw_slot *co, long *ba
 		} else {
 			(*bad)++;
 		}
-		co->taken = co->count;
+		co->taken = co->good;
 	}
 	/* counts are messages received, not messages decoded */
 	v->n_status = st->count;
@@ -325,14 +329,14 @@ int main(int argc, char **argv)
 			 * contact is active or at a change, so wait one interval more for them. */
 			/* No residuals come in INIT or FAULT (the observer is not
 			 * stepping) nor after STOPPED: the status alone is then complete. */
-			if (st.count != st_seen) {
+			if (st.good != st_seen) {
 				contactd_status_t m;
 				char why[160];
 				if (contactd_status_t_decode_checked(st.buf, (int)st.len, &m, why, sizeof why) == 0) {
 					last_state = m.state;
 					contactd_status_t_decode_cleanup(&m);
 				}
-				st_seen = st.count;
+				st_seen = st.good;
 			}
 			int no_residuals_expected = last_state == CONTACTD_STATUS_T_STATE_INIT ||
 				last_state == CONTACTD_STATUS_T_STATE_FAULT ||
