@@ -148,9 +148,8 @@ def run(d, cfg, key, sc, kind):
         med = f[len(f) // 2] if f else float("nan")
         # The span lasts at least its 1.65 s of log on the wall however slowly
         # the bed plays it, and its residuals are all in it; 10 of them tell
-        # 0.1 N from the part's 19.6 N.
-        # Live, the model has the part (its 19.6 N is gone); how well is
-        # judged on the delivered frames below (see the top).
+        # a part the model has from the part's 19.6 N. How well it has it is
+        # judged at the sender's timing (rig_accuracy, see the top).
         check(len(f) >= 10 and med < 0.5 * 19.6,
               "%s: live tool residual while the part is held: median %.3f N, max %.3f N over %d messages "
               "(the part alone is 19.6 N; the bed's loop, not the daemon, sets how far below)" %
