@@ -286,6 +286,8 @@ rt:
   max_frames_per_tick: 64
   timebase: loop       # loop: step every tick | samples: step on new joint samples,
                        # dt their sampling interval (devices slower than the tick; docs/devices.md)
+                       # | counters: as samples, dt from the joints' frame counters
+                       # (frames that arrive in bursts or late; docs/devices.md)
 
 # LCM. ttl=0 and a group routed to loopback: reachable from this host only.
 # The daemon refuses a ttl above 0, or a group routed to another interface,

@@ -1008,7 +1008,7 @@ static int parse_rt(cdd_yaml *y, yaml_node_t *n, cdd_config *c)
 {
 	static const char *const keys[] = { "priority", "cpu", "require", "lock_memory",
 		"prefault_stack_kb", "ring_capacity", "max_frames_per_tick", "timebase", NULL };
-	static const char *const bases[] = { "loop", "samples", NULL };
+	static const char *const bases[] = { "loop", "samples", "counters", NULL };
 	if (cdd_yaml_check_keys(y, n, "rt", keys))
 		return -EINVAL;
 	yaml_node_t *tb = cdd_yaml_get(y, n, "timebase");
@@ -1016,7 +1016,9 @@ static int parse_rt(cdd_yaml *y, yaml_node_t *n, cdd_config *c)
 		int b;
 		if (cdd_yaml_enum(y, tb, "rt.timebase", bases, &b))
 			return -EINVAL;
-		c->rt.step_on_samples = b == 1;
+		c->rt.step_on_samples = b >= 1;
+		c->rt.step_on_counters = b == 2;
+		c->rt.timebase_line = (int)tb->start_mark.line + 1;
 	}
 	if (opt_int(y, n, "rt", "priority", 0, 99, &c->rt.priority) ||
 	    opt_int(y, n, "rt", "cpu", -1, 1023, &c->rt.cpu) ||

@@ -146,6 +146,9 @@ typedef struct {
 		int max_frames_per_tick;/* drain bound per bus per tick */
 		bool step_on_samples;   /* timebase: samples: the observer steps on each new set of
 		                           joint samples, dt their sampling interval (else every tick) */
+		bool step_on_counters;  /* timebase: counters: as samples, the interval taken from the
+		                           joints' frame counters and periods, not the receive stamps */
+		int timebase_line;      /* where rt.timebase is (0: not given) */
 	} rt;
 	struct {
 		char url[CDD_URL_MAX];

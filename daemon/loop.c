@@ -181,6 +181,17 @@ int cdd_loop_init(cdd_loop *L, const cdd_config *cfg, const cd_model *model, boo
 			goto fail_ds;
 		}
 	}
+	/* Counters time the steps only where every joint's frames have one. */
+	if (cfg->rt.step_on_counters)
+		for (int j = 0; j < L->njoints; j++)
+			if (!cd_devset_joint_clocked(L->ds, (unsigned)L->joint_dev[j])) {
+				rc = fail(err, errlen, -EINVAL,
+					  "%s:%d: key 'rt.timebase': expected a frame counter and a message rate for "
+					  "every joint with 'counters', got none for '%s' (its position message needs "
+					  "a counter in devices.joints and a rate_hz in buses[].messages)",
+					  cfg->path, cfg->rt.timebase_line, cd_model_joint_name(model, j));
+				goto fail_ds;
+			}
 	/* A device nothing in the model uses is a configuration mistake. */
 	if ((int)cd_devset_count(L->ds, CD_DEV_JOINT) != L->njoints) {
 		rc = fail(err, errlen, -EINVAL, "%s: key 'devices.joints': expected %d joint modules (model.joints), got %u",
@@ -984,8 +995,9 @@ static int64_t joint_sample_time(const cdd_loop *L)
 	for (int j = 0; j < L->njoints; j++) {
 		cd_joint_sample js;
 		cd_devset_joint(L->ds, (unsigned)L->joint_dev[j], &js);
-		if (js.q.t_ns < t)
-			t = js.q.t_ns;
+		int64_t tj = L->cfg->rt.step_on_counters ? js.clock_ns : js.q.t_ns;
+		if (tj < t)
+			t = tj;
 	}
 	return t == INT64_MAX ? 0 : t;
 }
@@ -1090,8 +1102,8 @@ void cdd_loop_tick(cdd_loop *L, int64_t t_ns, int64_t age_ns)
 	rec->held = 0;
 	rec->dt = 0;
 	/* timebase samples: the joints' sampling instant times the step (the
-	 * SYNC where there is one); a tick without a new joint sample keeps
-	 * the last step's output. */
+	 * SYNC where there is one; with counters, the senders' own clock); a
+	 * tick without a new joint sample keeps the last step's output. */
 	int64_t sample_t = 0;
 	if (L->cfg->rt.step_on_samples)
 		sample_t = joint_sample_time(L);

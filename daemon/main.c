@@ -609,6 +609,18 @@ int main(int argc, char **argv)
 		return 1;
 	}
 	cdd_config_warn_model(&cfg, model, L.ws);
+	/* Counters tell a silence shorter than their wrap only: a longer one must
+	 * make the joint stale, or it is taken for a step of a few cycles. */
+	if (cfg.rt.step_on_counters)
+		for (int j = 0; j < L.njoints; j++) {
+			int64_t wrap = cd_devset_joint_clock_wrap_ns(L.ds, (unsigned)L.joint_dev[j]);
+			const cd_joint_config *jc = &cfg.joint[L.joint_dev[j]];
+			if (wrap > 0 && jc->pos.max_age_ns >= wrap)
+				cdd_config_warn(&cfg, "%s:%d: rt.timebase counters: joint '%s': max_age_us %lld is not below "
+						"its counter's wrap (%lld us): a silence that long is taken for a short one",
+						cfg.path, cfg.rt.timebase_line, jc->name, (long long)(jc->pos.max_age_ns / 1000),
+						(long long)(wrap / 1000));
+		}
 	/* What the DBC reader read its own way (it changes decoding). */
 	for (uint32_t w = 0; w < L.dbc.n_warnings; w++)
 		cdd_config_warn(&cfg, "%s:%u: %s%s",

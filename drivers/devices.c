@@ -83,6 +83,10 @@ typedef struct joint {
 	int64_t pv_t;
 	double  pv_period_s;           /* the sender's period (0: use the stamps) */
 	double  pv_decay_dt, pv_decay; /* exp(-dt/pv_tau_s) for the last dt (0: none) */
+	/* The sender's clock (cd_joint_sample.clock_ns): its period and the
+	 * time of the newest sample. */
+	int64_t period_ns;
+	int64_t clock_ns;
 	/* A sample whose signals come in several messages: its parts so far. */
 	int64_t  window;   /* 0: signals taken one by one */
 	uint8_t  need;     /* bit k: signal k is configured */
@@ -649,6 +653,7 @@ static int joint_init(cd_devset *ds, dev_head *d, const void *cfg, unsigned i, c
 	J->pv_tol = c->chk.pv_tolerance;
 	J->pv_tau_s = (double)c->chk.pv_window_ns * 1e-9;
 	J->pv_period_s = (double)c->chk.pv_period_ns * 1e-9;
+	J->period_ns = c->chk.pv_period_ns;
 	J->stale = 7;
 	J->need = 0;
 	bool several = false;
@@ -1131,6 +1136,18 @@ static void pv_update(joint *J, double q, double v, int64_t t, uint64_t cycles)
 	J->pv_t = t;
 }
 
+/* The sender's clock advances by its period for every cycle the counter
+ * moved: frames that queued up and arrive in a burst, or a sender that fell
+ * behind and catches up, keep the spacing they were sampled with, which
+ * their receive stamps lose. */
+static void clock_advance(const cd_devset *ds, joint *J)
+{
+	const msgslot *m = &ds->ms[J->r[0].msg];
+	if (m->seq_sig < 0 || J->period_ns <= 0)
+		return;
+	J->clock_ns += J->period_ns * (int64_t)(J->clock_ns && m->cur_cycles ? m->cur_cycles : 1);
+}
+
 static void joint_feed(cd_devset *ds, dev_head *d, int32_t msg, int64_t t, uint32_t first)
 {
 	joint *J = (joint *)d;
@@ -1174,6 +1191,7 @@ static void joint_feed(cd_devset *ds, dev_head *d, int32_t msg, int64_t t, uint3
 		if (got & 1u) {
 			J->h.st.samples++;
 			pv_update(J, J->v[0].v, J->v[1].v, t, ds->ms[msg].cur_cycles);
+			clock_advance(ds, J);
 		}
 		return;
 	}
@@ -1204,6 +1222,7 @@ static void joint_feed(cd_devset *ds, dev_head *d, int32_t msg, int64_t t, uint3
 	J->h.ck.sat_now = J->sat_k[1] || J->sat_k[2];
 	J->h.st.samples++;
 	pv_update(J, J->v[0].v, J->v[1].v, J->v[0].t_ns, ds->ms[J->r[0].msg].cur_cycles);
+	clock_advance(ds, J);
 }
 
 static void ft_complete(ft *F, const double g[6], int64_t t, uint64_t seq)
@@ -1693,7 +1712,27 @@ int cd_devset_joint(const cd_devset *ds, unsigned i, cd_joint_sample *out)
 	out->stale = J->stale;
 	out->problem = J->h.ck.problem;
 	out->status_bits = J->h.ck.problem_bits;
+	out->clock_ns = J->clock_ns;
 	return 0;
+}
+
+bool cd_devset_joint_clocked(const cd_devset *ds, unsigned i)
+{
+	if (i >= ds->n[CD_DEV_JOINT])
+		return false;
+	const joint *J = (const joint *)dev_at(ds, CD_DEV_JOINT, i);
+	return ds->ms[J->r[0].msg].seq_sig >= 0 && J->period_ns > 0;
+}
+
+int64_t cd_devset_joint_clock_wrap_ns(const cd_devset *ds, unsigned i)
+{
+	if (!cd_devset_joint_clocked(ds, i))
+		return 0;
+	const joint *J = (const joint *)dev_at(ds, CD_DEV_JOINT, i);
+	unsigned bits = ds->ms[J->r[0].msg].seq_bits;
+	if (bits >= 62 || J->period_ns > (INT64_MAX >> bits))
+		return 0;
+	return J->period_ns << bits;
 }
 
 int cd_devset_ft(const cd_devset *ds, unsigned i, cd_ft_sample *out)

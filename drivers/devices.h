@@ -178,6 +178,10 @@ typedef struct cd_joint_sample {
 	uint8_t  stale;       /* bit 0 q, bit 1 dq, bit 2 tau: older than max age or never received */
 	uint8_t  problem;     /* CD_DEV_*, as of the last cd_devset_update */
 	uint32_t status_bits; /* the status signal's fault bits last seen */
+	int64_t  clock_ns;    /* the sample's time on the sender's clock: its period times
+	                         the cycles its frame counter advanced, summed from its
+	                         first sample (which is one period); 0 = never, or the
+	                         joint has no counter or no period (see cd_devset_joint_clocked) */
 } cd_joint_sample;
 
 typedef struct cd_ft_sample {
@@ -345,6 +349,12 @@ unsigned cd_devset_count(const cd_devset *ds, cd_dev_kind kind);
 /* Latest samples (copies).  i must be below the corresponding count; returns
  * -EINVAL otherwise.  Staleness is as of the last cd_devset_update.  RT-safe. */
 int cd_devset_joint(const cd_devset *ds, unsigned i, cd_joint_sample *out);
+/* Whether joint i's samples carry the sender's clock: its position message
+ * has a counter signal and a known period.  Not for the loop (set at init). */
+bool cd_devset_joint_clocked(const cd_devset *ds, unsigned i);
+/* The time joint i's counter takes to wrap (its period times 2^bits), or 0
+ * when it is not clocked or the counter is 62 bits or wider.  Not for the loop. */
+int64_t cd_devset_joint_clock_wrap_ns(const cd_devset *ds, unsigned i);
 int cd_devset_ft(const cd_devset *ds, unsigned i, cd_ft_sample *out);
 int cd_devset_torque(const cd_devset *ds, unsigned i, cd_torque_sample *out);
 

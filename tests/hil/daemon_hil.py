@@ -115,7 +115,7 @@ class Notify:
         self.th.join()
 
 
-def bed_config(d):
+def bed_config(d, timebase="loop"):
     """The rig's configuration with sample ages the test bed can honour.
 
     Inside the user-mode kernel the loop and the replayer wake up with
@@ -133,6 +133,7 @@ def bed_config(d):
             # The bed's kernel is uniprocessor and its system calls slow: a
             # SCHED_FIFO loop there would starve the replayer and the subscriber.
             line = line.replace("priority: 80 ", "priority: 0 ")
+            line = line.replace("timebase: loop ", "timebase: %s " % timebase)
             # The loop's millisecond jitter here is noise a 1500/s detection
             # residual follows (the rig's detector is tuned for the host's
             # timing): the bed detects on the identification residuals.
@@ -165,8 +166,8 @@ def bed_public_key(d):
     return os.path.join(d, "out.key.pub")
 
 
-def start_daemon(d, notify=None, config=None):
-    config = config or bed_config(d)
+def start_daemon(d, notify=None, config=None, timebase="loop"):
+    config = config or bed_config(d, timebase)
     env = dict(os.environ)
     if notify:
         env["NOTIFY_SOCKET"] = notify.path
@@ -214,11 +215,11 @@ def scenario(name, d):
     return out
 
 
-def replay(log, d, tag):
+def replay(log, d, tag, speed=1.0):
     print("[%.1f s] replaying %s" % (time.monotonic() - T0, log), flush=True)
     js = os.path.join(d, tag + ".json")
     subprocess.run([BIN + "/contactd-replay", log, "vcan0=vcan0", "vcan1=vcan1", "vcan2=vcan2",
-                    "vcan3=vcan3", "--json", js, "--quiet"], check=True)
+                    "vcan3=vcan3", "--json", js, "--quiet", "--speed", "%g" % speed], check=True)
     return json.load(open(js))
 
 
@@ -464,14 +465,28 @@ def mode_nosub(d):
 
 def mode_multi(d):
     """Three simultaneous contacts (structure, handle, tool) replayed live: each
-    segment's contact found on the true link at the true point."""
+    segment's contact found on the true link at the true point.
+
+    The bed cannot send the rig's 32,000 frames a second: its replayer falls
+    seconds behind the log on a loaded host and delivers the motion at a
+    fraction of its speed, in bursts. Timed by its own ticks (timebase loop)
+    the daemon then sees a slower robot than the one that moved, and the
+    base segment, which carries the whole arm's momentum, takes its rate of
+    change as a contact: 5-8 N, points on links 4 and 5 (docs/devices.md).
+    The rig's hubs count their cycles, so this run times the steps by their
+    counters (timebase counters, as a robot whose frames arrive late would be
+    configured), and the replay runs at a quarter of the log's speed so that
+    a step spans few samples. No frame is lost in the bed (checked below),
+    so the counter's 32 ms wrap is never in doubt."""
     sc = scenario("multi_contact", d)
     truth = [json.loads(l) for l in open(os.path.join(sc, "truth.jsonl"))]
     sub = Sub()
     nt = Notify(d)
-    p = start_daemon(d, nt)
+    p = start_daemon(d, nt, timebase="counters")
     check(nt.wait_for("READY=1", 15), "READY=1 received on the notify socket")
-    rj = replay(os.path.join(sc, "can.log"), d, "replay")
+    rj = replay(os.path.join(sc, "can.log"), d, "replay", speed=0.25)
+    print("replayer behind the log: p50 %.0f us, p99 %.0f us, max %.0f us" %
+          (rj["late_p50_us"], rj["late_p99_us"], rj["late_max_us"]))
     time.sleep(0.5)
     rc, err = stop_daemon(p, d)
     sub.close()
@@ -496,25 +511,43 @@ def mode_multi(d):
                     os.path.join(sc, "can.log"), "--output", off_out, "--streams", "contacts"], check=True)
     off = [json.loads(l) for l in open(off_out)]
     off3 = [r["contacts"] for r in off if r.get("type") == "contacts" and len(r["contacts"]) == 3]
-    three = [m for m in sub.contacts if m.ncontacts == 3]
-    check(len(three) > 30, "messages with three contacts at once (%d)" % len(three))
-    # A contact reported while its force is still below what a line of
-    # action needs (a push ramping up, declared by the fast detector) or
-    # before its estimate settled carries no point by design; how many such
-    # messages fall in the window depends on the bed's timing.
+    # Each step once: with rt.timebase counters a tick without a new joint
+    # sample repeats the last step's output (bit for bit), as many times as
+    # the bed's replayer was slow then; a phase would weigh by the bed's
+    # wall time, not by the log's.
+    three, last = [], None
+    for m in sub.contacts:
+        key = tuple((k.segment, k.link, k.flags, tuple(k.force_base), tuple(k.point_base)) for k in m.contacts)
+        if m.ncontacts == 3 and key != last:
+            three.append(m)
+        last = key
+    held = sum(1 for m in sub.contacts if m.ncontacts == 3) - len(three)
+    check(len(three) > 30, "steps with three contacts at once (%d; %d messages repeated a held step)" %
+          (len(three), held))
+    # A contact reported while its force is below what a line of action
+    # needs (a push ramping up, declared by the fast detector, or ramping
+    # down before its release) or before its estimate settled carries no
+    # point by design: allowed at the start and the end of the three-contact
+    # span, never in between. How many steps those ramps take depends on the
+    # bed (a step after a burst spans several samples, and the detection
+    # filters run per step), so they are counted, not bounded.
     no_point = contact_t.FLAG_NO_FORCE | contact_t.FLAG_SETTLING
     for want in mid["contacts"]:
         seg = want["segment"]
         mine = [k for m in three for k in m.contacts if k.segment == seg]
-        pts = [k.point_base for k in mine if k.link == want["link"] and k.flags & contact_t.FLAG_LOCALIZED]
-        waiting = [k for k in mine if not k.flags & contact_t.FLAG_LOCALIZED and k.flags & no_point]
-        others, wid = {}, set(map(id, waiting))
-        for k in mine:
-            if not (k.link == want["link"] and k.flags & contact_t.FLAG_LOCALIZED) and id(k) not in wid:
+        wait = [not k.flags & contact_t.FLAG_LOCALIZED and bool(k.flags & no_point) for k in mine]
+        lead = next((i for i, w in enumerate(wait) if not w), len(wait))
+        tail = next((i for i, w in enumerate(reversed(wait)) if not w), 0) if lead < len(wait) else 0
+        inner = mine[lead:len(mine) - tail]
+        pts = [k.point_base for k in inner if k.link == want["link"] and k.flags & contact_t.FLAG_LOCALIZED]
+        others = {}
+        for k in inner:
+            if not (k.link == want["link"] and k.flags & contact_t.FLAG_LOCALIZED):
                 others[(k.link, k.flags)] = others.get((k.link, k.flags), 0) + 1
-        check(len(pts) > 0.9 * (len(mine) - len(waiting)) and not others and len(waiting) < 0.2 * len(mine),
-              "%s: localized on %s in %d of %d messages, %d without a point yet (too little force or "
-              "settling), others %s" % (seg, want["link"], len(pts), len(mine), len(waiting), others))
+        check(len(pts) == len(inner) and len(inner) > 0.5 * len(mine),
+              "%s: localized on %s in %d of %d steps between %d without a point yet at the start and %d at "
+              "the end (force too small for a line, or settling), others %s" %
+              (seg, want["link"], len(pts), len(inner), lead, tail, others))
         opts = [k["point_base"] for cs in off3 for k in cs
                 if k["segment"] == seg and k["link"] == want["link"] and "localized" in k["flags"]]
         check(len(opts) > 0.9 * len(off3) > 0, "%s offline: localized on %s in %d of %d messages" %
@@ -526,11 +559,7 @@ def mode_multi(d):
             oerr = sum((omed[i] - want["point_base"][i]) ** 2 for i in range(3)) ** 0.5
             dlo = sum((med[i] - omed[i]) ** 2 for i in range(3)) ** 0.5
             # Against the truth offline (as check_replay.py); live against
-            # that offline result: the bed's loop stalls for tens of ms
-            # (samples of different buses then meet in other ticks than
-            # they were taken in), which moves the base segment's point by
-            # 0.3-4 mm on a quiet host and more on a loaded one (9-14 mm
-            # from the truth were seen), with nothing wrong in the code.
+            # that offline result (0.1-0.3 mm apart under two CPU hogs).
             check(oerr < tol[seg], "%s offline: contact point %.1f mm from the truth" % (seg, oerr * 1e3))
             check(dlo < tol[seg], "%s: live contact point %.1f mm from the offline one (%.1f mm from the truth)" %
                   (seg, dlo * 1e3, err * 1e3))

@@ -56,11 +56,87 @@ START_TEST(t_scenario_vs_truth)
 }
 END_TEST
 
+/* rt.timebase counters against the stamps: the three-contact scenario, and
+ * the same log with its frames 3 periods apart (a sender that fell behind,
+ * as the bed's replayer does on a loaded host: the motion of 1 s arrives over
+ * 3 s, the frames' counters unchanged). Timed by the counters, every step is
+ * the step of the original at the same sample (check_timebase.py); timed by
+ * the stamps (samples), the observer sees a robot 3 times slower than the one
+ * that moved (the negative control). */
+START_TEST(t_counters_keep_the_senders_timing)
+{
+	const char *py = access("build/tools/python3", X_OK) == 0 ? "build/tools/python3" : "python3";
+	char dir[] = "/tmp/cdd-tb-XXXXXX";
+	ck_assert_ptr_nonnull(mkdtemp(dir));
+	char cmd[2048];
+	snprintf(cmd, sizeof cmd, "build/bin/contactd-sim tests/scenarios/multi_contact.yaml --noise "
+		 "tests/scenarios/noise/low.yaml --out %s --no-samples > %s/sim.txt 2>&1", dir, dir);
+	ck_assert_msg(sh(cmd) == 0, "contactd-sim failed (see %s/sim.txt)", dir);
+	snprintf(cmd, sizeof cmd, "%s tests/unit/daemon/check_timebase.py stretch %s/can.log %s/slow.log 3", py, dir, dir);
+	ck_assert_msg(sh(cmd) == 0, "stretching the log failed");
+	/* The rig's configuration with each timebase, beside its URDF and DBC. */
+	const char *bases[] = { "counters", "samples" };
+	for (int b = 0; b < 2; b++) {
+		snprintf(cmd, sizeof cmd, "sed 's/^  timebase: loop /  timebase: %s /' config/rig.yaml > %s/%s.yaml && "
+			 "grep -q '^  timebase: %s ' %s/%s.yaml", bases[b], dir, bases[b], bases[b], dir, bases[b]);
+		ck_assert_msg(sh(cmd) == 0, "config/rig.yaml has no 'timebase: loop' line to change");
+	}
+	snprintf(cmd, sizeof cmd, "ln -s \"$PWD/config/rig.urdf\" \"$PWD/config/rig.dbc\" %s/", dir);
+	ck_assert_int_eq(sh(cmd), 0);
+	snprintf(cmd, sizeof cmd, "build/bin/contactd --quiet --config config/rig.yaml --replay %s/can.log "
+		 "--output %s/orig.jsonl --streams residuals/1", dir, dir);
+	ck_assert_msg(sh(cmd) == 0, "contactd --replay of the original failed");
+	for (int b = 0; b < 2; b++) {
+		snprintf(cmd, sizeof cmd, "build/bin/contactd --quiet --config %s/%s.yaml --replay %s/slow.log "
+			 "--output %s/%s.jsonl --streams residuals/1", dir, bases[b], dir, dir, bases[b]);
+		ck_assert_msg(sh(cmd) == 0, "contactd --replay with timebase %s failed", bases[b]);
+	}
+	snprintf(cmd, sizeof cmd, "%s tests/unit/daemon/check_timebase.py %s/orig.jsonl %s/counters.jsonl 3 same",
+		 py, dir, dir);
+	ck_assert_msg(sh(cmd) == 0, "timebase counters: the slow log's steps differ from the original's");
+	snprintf(cmd, sizeof cmd, "%s tests/unit/daemon/check_timebase.py %s/orig.jsonl %s/samples.jsonl 3 differ",
+		 py, dir, dir);
+	ck_assert_msg(sh(cmd) == 0, "negative control: timebase samples should see the slow log's stamps");
+	snprintf(cmd, sizeof cmd, "rm -rf %s", dir);
+	ck_assert_int_eq(sh(cmd), 0);
+}
+END_TEST
+
+/* counters where a joint's frames have none: refused before the robot is
+ * touched, naming the file, the line and the joint; a max age longer than a
+ * counter can span: a warning. */
+START_TEST(t_counters_refused_without_counters)
+{
+	char dir[] = "/tmp/cdd-tbr-XXXXXX";
+	ck_assert_ptr_nonnull(mkdtemp(dir));
+	char cmd[2048];
+	snprintf(cmd, sizeof cmd, "sed 's/^  timebase: samples/  timebase: counters/' config/rig_cots.yaml > %s/c.yaml && "
+		 "grep -q '^  timebase: counters' %s/c.yaml && "
+		 "for f in config/*; do ln -s \"$PWD/$f\" %s/; done; "
+		 "build/bin/contactd --check --config %s/c.yaml > %s/out.txt 2>&1; echo $? > %s/rc", dir, dir, dir, dir, dir, dir);
+	ck_assert_int_eq(sh(cmd), 0);
+	snprintf(cmd, sizeof cmd, "cat %s/out.txt; [ \"$(cat %s/rc)\" != 0 ] && "
+		 "grep -E -q \"c.yaml:[0-9]+: key 'rt.timebase': expected a frame counter .* got none for 'panda_joint1'\" %s/out.txt",
+		 dir, dir, dir);
+	ck_assert_msg(sh(cmd) == 0, "counters without counters was not refused with file, line and joint");
+	/* A max age the rig's 8-bit counter cannot span (32 ms at 8 kHz) is said. */
+	snprintf(cmd, sizeof cmd, "sed 's/^  timebase: loop /  timebase: counters /; s/max_age_us: 375,/max_age_us: 40000,/' "
+		 "config/rig.yaml > %s/w.yaml && build/bin/contactd --check --config %s/w.yaml > %s/w.txt 2>&1 && "
+		 "grep -E -q \"w.yaml:[0-9]+: rt.timebase counters: joint 'panda_joint1': max_age_us 40000 is not below "
+		 "its counter's wrap \\(32000 us\\)\" %s/w.txt", dir, dir, dir, dir);
+	ck_assert_msg(sh(cmd) == 0, "a max age beyond the counter's wrap gave no warning (see %s/w.txt)", dir);
+	snprintf(cmd, sizeof cmd, "rm -rf %s", dir);
+	ck_assert_int_eq(sh(cmd), 0);
+}
+END_TEST
+
 Suite *suite_scenario(void)
 {
 	Suite *s = suite_create("scenario");
 	TCase *tc = tcase_create("scenario");
 	tcase_add_loop_test(tc, t_scenario_vs_truth, 0, 2);
+	tcase_add_test(tc, t_counters_keep_the_senders_timing);
+	tcase_add_test(tc, t_counters_refused_without_counters);
 	tcase_set_timeout(tc, 120);
 	suite_add_tcase(s, tc);
 	return s;
