@@ -81,12 +81,9 @@ typedef struct joint {
 	bool    pv_have, pv_bad;
 	double  pv_q, pv_v, pv_e;
 	int64_t pv_t;
-	double  pv_period_s;           /* the sender's period (0: use the stamps) */
 	double  pv_decay_dt, pv_decay; /* exp(-dt/pv_tau_s) for the last dt (0: none) */
-	/* The sender's clock (cd_joint_sample.clock_ns): its period and the
-	 * time of the newest sample. */
-	int64_t period_ns;
-	int64_t clock_ns;
+	int64_t period_ns; /* the sender's period (0: unknown, the stamps time its samples) */
+	int64_t clock_ns;  /* the sender's clock at the newest sample (cd_joint_sample.clock_ns) */
 	/* A sample whose signals come in several messages: its parts so far. */
 	int64_t  window;   /* 0: signals taken one by one */
 	uint8_t  need;     /* bit k: signal k is configured */
@@ -652,7 +649,6 @@ static int joint_init(cd_devset *ds, dev_head *d, const void *cfg, unsigned i, c
 	J->acc_lim = c->chk.accel_limit;
 	J->pv_tol = c->chk.pv_tolerance;
 	J->pv_tau_s = (double)c->chk.pv_window_ns * 1e-9;
-	J->pv_period_s = (double)c->chk.pv_period_ns * 1e-9;
 	J->period_ns = c->chk.pv_period_ns;
 	J->stale = 7;
 	J->need = 0;
@@ -1087,12 +1083,12 @@ static void pv_update(joint *J, double q, double v, int64_t t, uint64_t cycles)
 	 * would compare the next sample over several periods with one period's
 	 * Δt. Without it the stamps are the only clock: the same instant again
 	 * has nothing to compare. */
-	const bool by_period = J->pv_period_s > 0;
+	const bool by_period = J->period_ns > 0;
 	if (!by_period && J->pv_have && t == J->pv_t)
 		return;
 	if (J->pv_have && (by_period ? t >= J->pv_t : t > J->pv_t) && t - J->pv_t < 100000000) {
-		double dt = J->pv_period_s > 0 ? J->pv_period_s * (double)(cycles ? cycles : 1)
-		                               : (double)(t - J->pv_t) * 1e-9;
+		double dt = by_period ? (double)J->period_ns * 1e-9 * (double)(cycles ? cycles : 1)
+		                 : (double)(t - J->pv_t) * 1e-9;
 		bool   bad = false;
 		if (J->pv_tol > 0) {
 			double d = (q - J->pv_q) - 0.5 * (v + J->pv_v) * dt;
