@@ -173,6 +173,12 @@ buses:
 #                        0..1e6, default 0) moves the limit inwards
 #   stuck_ms             F/T: gauges identical this long are frozen (0..10000,
 #                        default 20, 0 = off: a warning)
+#   gauge_limit          F/T: a gauge (after zero) beyond this many counts is
+#                        beyond the sensor's rated range (0..1e7, default 0 =
+#                        off): a broken bridge or a drifted offset short of the
+#                        rail. The rig's gains put a full-scale load on any
+#                        one axis at most 245 290 counts (config/rig-protocol.md):
+#                        375 000 is 1.5 times that, still 149 000 short of the rail
 #   pv_tolerance         joint: |position - integral of velocity| over a memory
 #                        of pv_window_ms (rad, 0..1, default 0.002; 1..1000 ms,
 #                        default 10)
@@ -227,6 +233,7 @@ devices:
       fault_bits: 0x82
       saturation_margin: 500
       stuck_ms: 20
+      gauge_limit: 375000
     - name: ui_ft
       gauges: [TOOL_HUB.UI_FT_G0, TOOL_HUB.UI_FT_G1, TOOL_HUB.UI_FT_G2,
                TOOL_HUB.UI_FT_G3, TOOL_HUB.UI_FT_G4, TOOL_HUB.UI_FT_G5]
@@ -245,6 +252,7 @@ devices:
       fault_bits: 0x82
       saturation_margin: 500
       stuck_ms: 20
+      gauge_limit: 375000
     - name: ee_ft
       gauges: [TOOL_HUB.EE_FT_G0, TOOL_HUB.EE_FT_G1, TOOL_HUB.EE_FT_G2,
                TOOL_HUB.EE_FT_G3, TOOL_HUB.EE_FT_G4, TOOL_HUB.EE_FT_G5]
@@ -263,6 +271,7 @@ devices:
       fault_bits: 0x81
       saturation_margin: 500
       stuck_ms: 20
+      gauge_limit: 375000
 
 # F/T bias at start-up: config (devices.ft[].bias, required for every sensor),
 # auto (measured while the robot is at rest -- |qd| < max_qd for duration_ms -- as
@@ -314,6 +323,10 @@ health:
   sensor_settle_ms: 100  # a stale sensor is valid again after this long (5/K at K = 50/s)
   init_grace_ms: 100     # INIT waits this long for every F/T sensor
   init_timeout_ms: 2000  # INIT -> FAULT without joint data
+  # A 6-axis sensor's wrench that the 6-axis sensor above it does not see is a
+  # reading of its own (a glitch, an offset), not a contact: the sensor is
+  # invalid ("not seen by the sensor above it"; docs/safety.md). Default true.
+  cross_check: true
 
 # Command channel (tare, reset_observer, set_thresholds, set_payload, identify_payload,
 # clear_payload), off by default: then

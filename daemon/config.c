@@ -53,6 +53,7 @@ void cdd_config_defaults(cdd_config *c)
 	c->lcm.contacts_hz = 200;
 	c->health.recover_ms = 1;
 	c->health.sensor_settle_ms = 100;
+	c->health.cross_check = true;
 	c->health.init_grace_ms = 100;
 	c->health.init_timeout_ms = 2000;
 	c->commands.enabled = false;
@@ -163,6 +164,8 @@ static int parse_checks(cdd_yaml *y, yaml_node_t *map, const char *path, cd_dev_
 			cdd_config_warn(c, "%s.stuck_ms: 0: frozen gauges would not be noticed", path);
 		else if (ms > 500)
 			cdd_config_warn(c, "%s.stuck_ms: %g ms: frozen gauges would be trusted that long", path, ms);
+		if (opt_double(y, map, path, "gauge_limit", 0, 1e7, &k->gauge_limit))
+			return -EINVAL;
 	}
 	if (kind == CD_DEV_JOINT) {
 		double tol = k->pv_tolerance, ms = 10;
@@ -788,7 +791,7 @@ static int parse_fts(cdd_yaml *y, yaml_node_t *n, cdd_config *c)
 {
 	static const char *const keys[] = { "name", "gauges", "counters", "calibration", "zero",
 		"bias", "max_age_us", "status", "fault_bits", "saturation", "saturation_margin", "stuck_ms",
-		"id_fault_bits", NULL };
+		"id_fault_bits", "gauge_limit", NULL };
 	int len = cdd_yaml_seq_len(n);
 	if (len < 0 || len > CD_MAX_SENSORS)
 		return cdd_yaml_error(y, n, "devices.ft", "expected a list of 0..%d F/T sensors, got %s",
@@ -1166,14 +1169,18 @@ static int parse_lcm(cdd_yaml *y, yaml_node_t *n, cdd_config *c)
 static int parse_health(cdd_yaml *y, yaml_node_t *n, cdd_config *c)
 {
 	static const char *const keys[] = { "recover_ms", "sensor_settle_ms", "init_grace_ms",
-		"init_timeout_ms", NULL };
+		"init_timeout_ms", "cross_check", NULL };
 	if (cdd_yaml_check_keys(y, n, "health", keys))
 		return -EINVAL;
 	if (opt_double(y, n, "health", "recover_ms", 0, 60000, &c->health.recover_ms) ||
 	    opt_double(y, n, "health", "sensor_settle_ms", 0, 60000, &c->health.sensor_settle_ms) ||
 	    opt_double(y, n, "health", "init_grace_ms", 0, 600000, &c->health.init_grace_ms) ||
-	    opt_double(y, n, "health", "init_timeout_ms", 1, 600000, &c->health.init_timeout_ms))
+	    opt_double(y, n, "health", "init_timeout_ms", 1, 600000, &c->health.init_timeout_ms) ||
+	    opt_bool(y, n, "health", "cross_check", &c->health.cross_check))
 		return -EINVAL;
+	if (!c->health.cross_check)
+		cdd_config_warn(c, "health.cross_check: false: a sensor reading its parent does not see "
+				"would be taken for a contact");
 	if (c->health.sensor_settle_ms > 1000)
 		cdd_config_warn(c, "health.sensor_settle_ms: %g ms before a sensor that came back is used", c->health.sensor_settle_ms);
 	return 0;

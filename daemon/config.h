@@ -171,6 +171,7 @@ typedef struct {
 		double sensor_settle_ms;/* a sensor is valid only after being fresh this long */
 		double init_grace_ms;   /* INIT waits this long for every F/T sensor */
 		double init_timeout_ms; /* INIT gives up (FAULT) after this long */
+		bool cross_check;       /* a sensor's wrench its parent does not see is a fault (cross_check.h) */
 	} health;
 	struct {
 		bool enabled;

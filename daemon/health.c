@@ -60,6 +60,7 @@ int cdd_problem_of_dev(int p)
 	case 5: return CDD_PROB_EMCY;
 	case 6: return CDD_PROB_NMT;
 	case 7: return CDD_PROB_HEARTBEAT;
+	case 8: return CDD_PROB_OVER_RANGE;
 	default: return CDD_PROB_FAULT_BITS;
 	}
 }
@@ -85,6 +86,8 @@ void cdd_problem_text(int problem, uint32_t bits, char *buf, size_t len)
 			 bits == 0 ? "boot-up" : bits == 4 ? "stopped" : bits == 127 ? "pre-operational" : "unknown");
 		break;
 	case CDD_PROB_HEARTBEAT: snprintf(buf, len, "heartbeat lost"); break;
+	case CDD_PROB_OVER_RANGE: snprintf(buf, len, "beyond its rated range"); break;
+	case CDD_PROB_UNSEEN: snprintf(buf, len, "not seen by the sensor above it"); break;
 	default: snprintf(buf, len, "problem %d", problem); break;
 	}
 }

@@ -67,6 +67,8 @@ typedef enum {
 	CDD_PROB_EMCY,                /* drivers: CD_DEV_EMCY (code << 8 | register in detail) */
 	CDD_PROB_NMT,                 /* drivers: CD_DEV_NOT_OPERATIONAL (NMT state in detail) */
 	CDD_PROB_HEARTBEAT,           /* drivers: CD_DEV_HEARTBEAT */
+	CDD_PROB_OVER_RANGE,          /* drivers: CD_DEV_OVER_RANGE (a gauge beyond the rated range) */
+	CDD_PROB_UNSEEN,              /* its wrench not seen by the sensor above it (cross_check.h) */
 } cdd_problem;
 
 /* cdd_problem of a drivers CD_DEV_* code. */

@@ -262,6 +262,9 @@ int cdd_loop_init(cdd_loop *L, const cdd_config *cfg, const cd_model *model, boo
 	}
 	for (int g = 0; g < cd_model_segment_count(model) && g < CD_MAX_SEGMENTS; g++)
 		cd_ws_contact_thresholds(L->ws, g, L->thresholds[g]);
+	cdd_cross_check_init(&L->cross, model, (int64_t)L->period_ns);
+	L->unseen = 0;
+	L->cross_held = 0;
 	L->prev_state = CDD_STATE_INIT;
 	L->in.q = L->in_q;
 	L->in.qd = L->in_qd;
@@ -1088,7 +1091,11 @@ void cdd_loop_tick(cdd_loop *L, int64_t t_ns, int64_t age_ns)
 			hin.sensor_bits[s] = ts.status_bits;
 		}
 		hin.sensor_age_ns[s] = age_of(L, t, age_ns);
+		L->sensor_stamp[s] = t;
 		hin.sensor_finite[s] = (uint8_t)finite6(L->in.wrench[s], 6);
+		/* The last step's cross-check (its segment was suppressed at once). */
+		if (!hin.sensor_problem[s] && (L->unseen >> s) & 1u)
+			hin.sensor_problem[s] = CDD_PROB_UNSEEN;
 	}
 
 	cdd_health_out ho;
@@ -1150,6 +1157,23 @@ void cdd_loop_tick(cdd_loop *L, int64_t t_ns, int64_t age_ns)
 	int nseg = cd_model_segment_count(L->model);
 	for (int s = 0; s < L->nsensors; s++)
 		if (!L->health.sensor_valid[s]) {
+			supp |= 1u << s;
+			int p = cd_model_sensor_parent(L->model, s);
+			if (p >= 0)
+				supp |= 1u << p;
+		}
+	/* A wrench the sensor above does not see is the sensor's own: its
+	 * segment and the one above are suppressed from this step on (the
+	 * health machine hears of it at the next tick). Held: not yet known
+	 * (the parent lags), not reported either way. */
+	uint32_t held = 0;
+	L->unseen = rec->stepped && L->cfg->health.cross_check
+			    ? cdd_cross_check_step(&L->cross, out, (const double (*)[4])L->thresholds,
+						   L->sensor_stamp, &held)
+			    : 0;
+	L->cross_held += held != 0;
+	for (int s = 0; s < L->nsensors; s++)
+		if (((L->unseen | held) >> s) & 1u) {
 			supp |= 1u << s;
 			int p = cd_model_sensor_parent(L->model, s);
 			if (p >= 0)

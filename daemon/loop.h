@@ -28,6 +28,7 @@
 
 #include "core/contactd_core.h"
 #include "daemon/config.h"
+#include "daemon/cross_check.h"
 #include "daemon/health.h"
 #include "daemon/hist.h"
 #include "daemon/ring.h"
@@ -259,6 +260,10 @@ typedef struct cdd_loop {
 	int8_t prev_state;
 	uint64_t future_ages;              /* samples found stamped after the tick */
 	double thresholds[CD_MAX_SEGMENTS][4];
+	cdd_cross_check cross;             /* nested sensors (health.cross_check) */
+	uint32_t unseen;                   /* bit s: sensor s's wrench not seen by its parent, last step */
+	int64_t sensor_stamp[CD_MAX_SENSORS]; /* receive stamp of each sensor's newest sample */
+	uint64_t cross_held;               /* ticks with segments held by the cross-check (a parent lagging) */
 
 	/* Payload in the model (status), where it came from, changes. */
 	int8_t payload_source;

@@ -123,6 +123,9 @@ typedef struct ft {
 	double   last_g[6];
 	int64_t  changed_t;
 	uint64_t same_samples;
+	/* rated range: the gauge limit (0 off) and whether the newest sample is beyond it */
+	double gauge_limit;
+	bool   over_now;
 } ft;
 
 typedef struct torque {
@@ -751,6 +754,9 @@ static int ft_init(cd_devset *ds, dev_head *d, const void *cfg, unsigned i, char
 	if (c->chk.stuck_ns < 0)
 		return cfgerr(err, errsz, "%s: stuck time must be >= 0", c->name);
 	F->stuck_ns = c->chk.stuck_ns;
+	if (!isfinite(c->chk.gauge_limit) || c->chk.gauge_limit < 0)
+		return cfgerr(err, errsz, "%s: gauge limit must be finite and >= 0 (0: off)", c->name);
+	F->gauge_limit = c->chk.gauge_limit;
 	memcpy(F->C, c->calib, sizeof F->C);
 	memcpy(F->zero, c->zero, sizeof F->zero);
 	memcpy(F->bias, c->bias, sizeof F->bias);
@@ -1221,6 +1227,21 @@ static void joint_feed(cd_devset *ds, dev_head *d, int32_t msg, int64_t t, uint3
 	clock_advance(ds, J);
 }
 
+/* Rated range: the gains are chosen so that a full-scale load uses a known
+ * share of the ADC's counts (the reference rig: at most about 250 000 of
+ * ±524 287, any single axis); a gauge reading far beyond that is no load the
+ * calibration covers: a broken bridge or a drifted offset sitting short of
+ * the rail, where the saturation check does not look. gz: after the zero. */
+static bool ft_beyond_rated(const ft *F, const double gz[6])
+{
+	if (F->gauge_limit <= 0)
+		return false;
+	for (int k = 0; k < 6; k++)
+		if (!(fabs(gz[k]) <= F->gauge_limit))
+			return true;
+	return false;
+}
+
 static void ft_complete(ft *F, const double g[6], int64_t t, uint64_t seq)
 {
 	double gz[6], w[6];
@@ -1241,6 +1262,7 @@ static void ft_complete(ft *F, const double g[6], int64_t t, uint64_t seq)
 	F->have_g = true;
 	for (int k = 0; k < 6; k++)
 		gz[k] = g[k] - F->zero[k];
+	F->over_now = ft_beyond_rated(F, gz);
 	for (int r = 0; r < 6; r++) {
 		double a = 0.0;
 		for (int k = 0; k < 6; k++)
@@ -1666,6 +1688,8 @@ static uint8_t ft_update(dev_head *d, int64_t now_ns)
 	/* Frozen: identical gauges for stuck_ns, over at least two samples. */
 	bool stuck =
 	    F->stuck_ns > 0 && F->have_g && F->same_samples >= 2 && F->out.t_ns - F->changed_t >= F->stuck_ns;
+	if (F->over_now)
+		return CD_DEV_OVER_RANGE;
 	return stuck ? CD_DEV_STUCK : CD_DEV_OK;
 }
 

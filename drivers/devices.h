@@ -25,7 +25,9 @@
  * reads its rail), when an F/T sensor's gauges stop changing (a frozen hub
  * keeps sending the same counts: real strain gauges always show noise), or
  * when a joint's position and velocity disagree (the position does not move
- * as the integral of the velocity says).  A frame whose counter repeats the
+ * as the integral of the velocity says), or when an F/T gauge reads more
+ * counts than any load within the sensor's rating gives (a broken bridge or
+ * a drifted offset sitting short of the rail).  A frame whose counter repeats the
  * previous one carries no new sample: it is counted and not used, so a hub
  * that repeats itself goes stale.  The daemon's health machine turns each
  * problem into an invalid joint or sensor.
@@ -119,6 +121,8 @@ typedef struct cd_dev_checks {
 	double accel_limit; /* joint: largest plausible |Δv|/Δt between samples, rad/s² or m/s² (0 off) */
 	uint32_t   id_fault_mask; /* bits of the received frame's identifier that mean a fault
 	                             (devices that carry their state in the id; 0 off) */
+	double gauge_limit; /* F/T: |gauge - zero| beyond this (raw counts) is beyond the sensor's
+	                       rated range: no load it is calibrated for gives it (0 off) */
 } cd_dev_checks;
 
 /* cd_*_sample.problem */
@@ -131,6 +135,7 @@ enum {
 	CD_DEV_EMCY = 5,        /* CANopen EMCY: status_bits = error code << 8 | error register */
 	CD_DEV_NOT_OPERATIONAL = 6, /* CANopen node not in NMT operational (status_bits = its state) */
 	CD_DEV_HEARTBEAT = 7,   /* CANopen node's heartbeat stopped */
+	CD_DEV_OVER_RANGE = 8,  /* F/T gauge beyond its rated range (gauge_limit) */
 };
 
 typedef struct cd_joint_config {

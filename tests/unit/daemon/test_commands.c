@@ -45,15 +45,24 @@ static void write_config(int enabled)
 	ck_assert_int_eq(write(kfd, KEY_HEX, strlen(KEY_HEX)), (int)strlen(KEY_HEX));
 	close(kfd);
 	FILE *in = fopen("config/rig.yaml", "r"), *out = fopen(yaml, "w");
+	int extra_done = 0;
 	while (fgets(line, sizeof line, in)) {
 		if (enabled && !strcmp(line, "  enabled: false\n")) {
 			fputs("  enabled: true\n  key_file: cmd.key\n", out);
 			continue;
 		}
-		/* A replacement for one of the keys that follow. */
-		if (extra_commands[0] && !strncmp(line, extra_commands, strcspn(extra_commands, ":") + 1)) {
-			fputs(extra_commands, out);
-			continue;
+		/* Replacements for keys of the commands: section: each line of a
+		 * key they set goes, and they come in at the first. */
+		size_t kl = strcspn(line, ":");
+		if (extra_commands[0] && line[kl] == ':' && kl < 60 && !strncmp(line, "  ", 2) && line[2] != ' ') {
+			char key[64];
+			snprintf(key, sizeof key, "%.*s:", (int)kl, line);
+			if (strstr(extra_commands, key)) {
+				if (!extra_done)
+					fputs(extra_commands, out);
+				extra_done = 1;
+				continue;
+			}
 		}
 		fputs(line, out);
 	}
@@ -254,8 +263,9 @@ START_TEST(t_refusals_and_reset)
 	run_to(120);
 	expect_ack(16, 1, "ok");
 	ck_assert_uint_eq(L.resets, resets + 1);
-	run_to(4500);
+	run_to(3990);   /* before the push, which loads the joints too */
 	ck_assert_msg(fabs(L.out->r_joint[2] - 5.0) < 0.05, "r3 %g", L.out->r_joint[2]);
+	run_to(4500);
 	send_cmd(17, "tare", "");                    /* joint residual 5 N m: an external force */
 	run_to(4510);
 	expect_ack(17, 0, "joint residuals indicate an external force");
@@ -359,16 +369,20 @@ START_TEST(t_thresholds)
 	/* The 12 N push from tick 1000 is below the new level of 30 N. */
 	run_to(2000);
 	ck_assert(!ee_active());
-	/* The push the tool's levels no longer take is the base segment's
-	 * contact now (its sensor carries every load below it): new levels
-	 * are refused while it lasts, whichever segment they are for. */
-	ck_assert(L.prev_contacts_sig & 1u);
+	/* base_ft sees the push too, and the joints carry it: no contact on the
+	 * arm either. The tool's levels back: the push is a contact again, and
+	 * new levels are refused while it lasts, whichever segment they are for. */
+	ck_assert_uint_eq(L.prev_contacts_sig, 0);
 	send_thresholds(44, "ee_ft", 5.0, 3.0, 0.8, 0.48);
+	run_to(2100);
+	expect_ack(44, 1, "ok");
+	ck_assert(ee_active());
+	send_thresholds(45, "ui_ft", 30.0, 15.0, 5.0, 3.0);
 	run_to(2500);
-	expect_ack(44, 0, "contact active");
-	ck_assert_int_eq(cd_ws_contact_thresholds(L.ws, 2, t), 0);
-	ck_assert(t[0] == 30.0 && t[3] == 3.0);
-	ck_assert(!ee_active());
+	expect_ack(45, 0, "contact active");
+	ck_assert_int_eq(cd_ws_contact_thresholds(L.ws, 1, t), 0);
+	ck_assert(t[0] != 30.0);
+	ck_assert(ee_active());
 	stop();
 }
 END_TEST
@@ -426,6 +440,10 @@ START_TEST(t_attacker)
 	ck_assert_int_eq(cdd_cmd_mac(&key, &m, mac), 0);
 	handle(&m);
 	expect_ack(61, 0, "in the future");
+	/* The daemon started half a second ago (start() said a second before
+	 * it; on a loaded host the ticks since can take longer than the skew
+	 * allows, and the command would then be too old instead). */
+	C.auth.start_us = real_now() / 1000 - 500000;
 	fill(&m, mac, 62, "tool", "tare", "", 0, NULL);
 	m.utime = C.auth.start_us - 1000;
 	ck_assert_int_eq(cdd_cmd_mac(&key, &m, mac), 0);
@@ -590,7 +608,9 @@ START_TEST(t_tare_press)
 {
 	int succ;
 	char why[256];
-	double hidden = 5.0 - tare_hides("  tare_max_change: [50, 10]\n", &succ, why, sizeof why);
+	/* The press loads the joints too: that check off as well. */
+	double hidden =
+	    5.0 - tare_hides("  tare_max_change: [50, 10]\n  tare_max_joint_residual: 50\n", &succ, why, sizeof why);
 	ck_assert_msg(succ && hidden > 0.5, "negative control: without the check the tare hides %.2f N (%s)", hidden,
 		      why);
 	double seen = tare_hides("", &succ, why, sizeof why);

@@ -1,5 +1,6 @@
 /* Device data checks (devices.h, "Data problems"): a status signal's fault
- * bits, values at their range ends, frozen F/T gauges, joint position and
+ * bits, values at their range ends, F/T gauges beyond their rated range,
+ * frozen F/T gauges, joint position and
  * velocity that disagree, and a repeated counter that must not refresh a
  * sample. Each case is built from frames whose content says the answer (a set
  * bit, a rail value, identical gauges, a velocity with no motion). */
@@ -39,7 +40,8 @@ static void sig(cd_sig_cfg *c, const char *s, int64_t age)
 
 /* Joint and F/T on one hub with every check on: fault bit 0 for the joint,
  * bit 1 for the sensor, bit 7 (hub lost sync) for both; gauges saturated
- * within 100 counts of their rail; stuck after 20 ms; position/velocity
+ * within 100 counts of their rail, beyond their rated range past 300 000
+ * counts; stuck after 20 ms; position/velocity
  * tolerance 5 mrad over a 10 ms memory. */
 static void setup(void)
 {
@@ -72,6 +74,7 @@ static void setup(void)
 	f.chk.saturation = true;
 	f.chk.sat_margin = 100;
 	f.chk.stuck_ns = 20000000;
+	f.chk.gauge_limit = 300000;
 	const cd_devset_config dc = {.joint = &j, .n_joint = 1, .ft = &f, .n_ft = 1};
 	int rc = cd_devset_init(&ds, &db, &dc, err, sizeof err);
 	ck_assert_msg(rc == 0, "%s", err);
@@ -162,13 +165,44 @@ START_TEST(saturation)
 	g[0] = -524288 + 99;
 	feed(1000250000, 0, 0.1, 0, g);
 	ck_assert_uint_eq(F().problem, CD_DEV_SATURATED);
+	/* Outside the margin: not saturated, though far beyond the rated range. */
 	g[0] = -524288 + 101;
 	feed(1000375000, 0, 0.1, 0, g);
-	ck_assert_uint_eq(F().problem, CD_DEV_OK);
+	ck_assert_uint_eq(F().problem, CD_DEV_OVER_RANGE);
 	/* The joint's velocity at the end of its DBC range (no margin for it). */
 	feed(1000500000, 0, 0.1, 5.0, g);
 	ck_assert_uint_eq(J().problem, CD_DEV_SATURATED);
 	feed(1000625000, 0, 0.1 + 5.0 * 125e-6, 4.99, g);
+	ck_assert_uint_eq(J().problem, CD_DEV_OK);
+}
+END_TEST
+
+/* A gauge past the counts a rated load gives, short of the rail: beyond its
+ * rated range at that sample, whichever way; back within it, fine again. */
+START_TEST(rated_range)
+{
+	double g[6];
+	noisy(0, g);
+	g[2] = 300000;   /* at the limit: still a load the sensor is rated for */
+	feed(1000000000, 0, 0.1, 0, g);
+	ck_assert_uint_eq(F().problem, CD_DEV_OK);
+	g[2] = 524287 - 600;   /* outside the 100-count saturation margin */
+	feed(1000125000, 0, 0.1, 0, g);
+	ck_assert_uint_eq(F().problem, CD_DEV_OVER_RANGE);
+	noisy(2, g);
+	g[5] = -300001;
+	feed(1000250000, 0, 0.1, 0, g);
+	ck_assert_uint_eq(F().problem, CD_DEV_OVER_RANGE);
+	/* At the rail it is saturation, the more telling of the two. */
+	g[5] = -524288;
+	feed(1000375000, 0, 0.1, 0, g);
+	ck_assert_uint_eq(F().problem, CD_DEV_SATURATED);
+	noisy(4, g);
+	feed(1000500000, 0, 0.1, 0, g);
+	ck_assert_uint_eq(F().problem, CD_DEV_OK);
+	cd_dev_stats st;
+	cd_devset_dev_stats(ds, CD_DEV_FT, 0, &st);
+	ck_assert_uint_eq(st.fault_events, 1);
 	ck_assert_uint_eq(J().problem, CD_DEV_OK);
 }
 END_TEST
@@ -337,6 +371,7 @@ Suite *suite_checks(void)
 	tcase_add_checked_fixture(tc, setup, teardown);
 	tcase_add_test(tc, status_bits);
 	tcase_add_test(tc, saturation);
+	tcase_add_test(tc, rated_range);
 	tcase_add_test(tc, stuck_gauges);
 	tcase_add_test(tc, position_velocity);
 	tcase_add_test(tc, position_velocity_jitter);

@@ -108,6 +108,12 @@ def main():
     cfg2 = merged_config(os.path.join(out, "proposal.yaml"), os.path.join(w, "aggressive.yaml"),
                          {seg: {"force_on": float(level), "force_off": float(0.999 * level), "off_ticks": 1,
                                 "moment_on": 1e4, "moment_off": 1e3}})
+    # The detector's own alarms are what is predicted and counted: the
+    # daemon's cross-check, which takes a tool alarm the base sensor does not
+    # see for the tool sensor's fault (docs/safety.md), is off for them.
+    doc = yaml.safe_load(open(cfg2))
+    doc["health"]["cross_check"] = False
+    yaml.safe_dump(doc, open(cfg2, "w"), sort_keys=False)
     fo2 = os.path.join(w, "free_aggressive.jsonl")
     run([f"{BIN}/contactd", "--config", cfg2, "--replay", os.path.join(free, "can.log"), "--output", fo2])
     rate = 8000.0
