@@ -164,6 +164,12 @@ check-service: all $(SERVICE_TESTS)
 	tests/service/lintian.sh $(DEB_FILE)
 	tests/service/run.sh $(DEB_FILE)
 
+# The unit alone under a real systemd, in make test: the same checks on the
+# host's own root (an overlay of it), without the package.
+.PHONY: check-service-unit
+check-service-unit: all $(SERVICE_TESTS)
+	tests/service/run.sh --unit
+
 .PHONY: hil
 hil: all $(HIL_TESTS)
 	tests/hil/uml_xstate_check.sh
@@ -181,6 +187,7 @@ test:
 	$(MAKE) -j$(JOBS) tests
 	$(MAKE) unit
 	$(MAKE) check-install
+	$(MAKE) check-service-unit
 	$(MAKE) hil
 
 # The README's first command: the main job on the reference rig, built from

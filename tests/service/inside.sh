@@ -3,7 +3,7 @@
 # on a clean Debian 12 root with that root's systemd 252 as PID 1, vcan0..3
 # up (tests/service/run.sh prepared everything in $CONTACTD_CANENV_DIR).
 #
-#  1. The package: `apt install ./contactd_*.deb` offline from the root's
+#  1. The package (when run.sh was given one): `apt install ./contactd_*.deb` offline from the root's
 #     cache pulls the declared dependencies; the sysusers entry creates the
 #     user; enabled and started, the service reads the buses and publishes;
 #     `apt remove` leaves nothing but the conffiles, `apt purge` not them.
@@ -97,6 +97,10 @@ rt_policy() { local p=$1 t; for t in /proc/$p/task/*; do
 vmlck_kb() { sed -n 's/^VmLck:[[:space:]]*\([0-9]*\) kB/\1/p' "/proc/$1/status"; }
 
 # ---------------------------------------------------------------------------
+# (run.sh --unit, the bed on the host's root, has no package to install.)
+if ! ls "$D"/contactd_*.deb > /dev/null 2>&1; then
+  step "the package: not run (no package given: make check-service runs it)"
+else
 step "the package"
 deb=$(ls "$D"/contactd_*.deb)
 cp "$deb" /root/
@@ -155,6 +159,7 @@ DEBIAN_FRONTEND=noninteractive apt-get purge -y contactd > "$D/purge.out" 2>&1
 check "apt purge removes the conffiles too" bash -c '[ ! -e /etc/contactd/contactd.yaml.example ] && ! dpkg-query -W contactd 2>/dev/null | grep -q .'
 rm -f /etc/contactd/contactd.yaml; rmdir /etc/contactd 2>/dev/null
 systemctl reset-failed contactd 2>/dev/null
+fi
 
 # ---------------------------------------------------------------------------
 step "make install PREFIX=/usr/local, as docs/service.md says"

@@ -1,15 +1,17 @@
 #!/usr/bin/env bash
 # The service test: contactd's unit and Debian package under a real systemd.
 #
-#   tests/service/run.sh DEB
+#   tests/service/run.sh DEB       the package and the unit (make check-service)
+#   tests/service/run.sh --unit    the unit alone, on the host's root (make test)
 #
 # This machine's kernel has no CAN and no systemd runs as its PID 1, so the
-# test boots Debian's user-mode Linux kernel (which has vcan) with a clean
-# Debian 12 root as its root file system and that root's systemd as init
-# (scripts/can-env.sh with CONTACTD_CANENV_ROOT): the unit's CAN path and
-# its systemd path are one run of one service. The root (mmdebstrap, from
-# the machine's Debian mirror) is kept under build/service/ between runs;
-# each run boots an overlay of it, so the cached root stays clean.
+# test boots Debian's user-mode Linux kernel (which has vcan) with a root
+# file system that has systemd, and that systemd as init (scripts/can-env.sh
+# with CONTACTD_CANENV_ROOT): the unit's CAN path and its systemd path are
+# one run of one service. With a package, the root is
+# a clean Debian (mmdebstrap, from the machine's Debian mirror) kept under
+# build/service/ between runs; with --unit it is the host's own. Each run
+# boots an overlay of it, so the root stays as it was.
 #
 # Prepared here: the package, `make install PREFIX=/usr/local` into a
 # staging folder (copied into the root inside: what the same command puts on
@@ -17,11 +19,26 @@
 set -u
 cd "$(dirname "$0")/../.." || exit 1
 repo=$(pwd)
-deb=${1:?usage: tests/service/run.sh DEB}
-[ -s "$deb" ] || { echo "service: no package at $deb (make deb)" >&2; exit 1; }
 [ "$(id -u)" -eq 0 ] || { echo "service: needs root (an overlay mount, the bed's kernel)" >&2; exit 1; }
 t0=$(date +%s)
-root=$(tests/service/root.sh "$repo/build/service" "$deb") || exit 1
+mkdir -p "$repo/build/service"
+if [ "${1:-}" = --unit ]; then
+  # The unit alone: the host's own root as the bed's lower layer, every
+  # change in a layer of this run's (in memory: a layer inside the lower
+  # one's file system would overlap it), so the host's files, its /tmp
+  # included, are never written. What an administrator enabled on the host
+  # is left out (its .wants links removed in the upper layer): the bed boots
+  # what Debian's systemd needs and the test's driver.
+  deb=
+  [ -x /lib/systemd/systemd ] || { echo "service: the host has no systemd to boot (/lib/systemd/systemd)" >&2; exit 1; }
+  root=/
+  layers=$(mktemp -d /dev/shm/contactd-service.XXXXXX) || exit 1
+else
+  deb=${1:?usage: tests/service/run.sh DEB | --unit}
+  [ -s "$deb" ] || { echo "service: no package at $deb (make deb)" >&2; exit 1; }
+  root=$(tests/service/root.sh "$repo/build/service" "$deb") || exit 1
+  layers=
+fi
 t1=$(date +%s)
 
 run=$(mktemp -d "$repo/build/service/run.XXXXXX")
@@ -34,14 +51,21 @@ cleanup() {
     tr '\0' ' ' < "$p/cmdline" 2>/dev/null | grep -qF "rootflags=$merged " && left+=("${p#/proc/}")
   done
   [ ${#left[@]} -gt 0 ] && { kill -9 "${left[@]}" 2>/dev/null; sleep 1; }
-  mountpoint -q "$merged" && umount "$merged"
-  rm -rf "$run"
+  mountpoint -q "$merged" && { umount "$merged" || umount -l "$merged"; }
+  mountpoint -q "$merged" || rm -rf "$run"
+  [ -n "$layers" ] && rm -rf "$layers"
 }
 trap cleanup EXIT
 trap 'exit 1' INT TERM
-mkdir -p "$run/upper" "$run/work" "$merged"
-mount -t overlay overlay -o "lowerdir=$root,upperdir=$run/upper,workdir=$run/work" "$merged" ||
+up=${layers:-$run}
+mkdir -p "$up/upper" "$up/work" "$merged"
+mount -t overlay overlay -o "lowerdir=$root,upperdir=$up/upper,workdir=$up/work" "$merged" ||
   { echo "service: cannot mount an overlay of $root" >&2; exit 1; }
+if [ -z "$deb" ]; then
+  for w in "$merged"/etc/systemd/system/*.wants; do
+    [ -d "$w" ] && find "$w" -mindepth 1 -maxdepth 1 -delete
+  done
+fi
 
 # The bed's driver: a unit of the root's own, not the project's. It powers
 # the bed off however bed-init.sh ends.
@@ -66,7 +90,7 @@ ln -sf /dev/null "$merged/etc/systemd/system/getty.target"
 # that the test command copies from).
 stage=$run/in
 mkdir -p "$stage"
-cp "$deb" "$stage/"
+[ -n "$deb" ] && cp "$deb" "$stage/"
 make -s install PREFIX=/usr/local DESTDIR="$stage/stage" > "$run/install.log" 2>&1 ||
   { cat "$run/install.log" >&2; echo "service: make install PREFIX=/usr/local failed" >&2; exit 1; }
 mkdir -p "$stage/scenario"
