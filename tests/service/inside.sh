@@ -29,6 +29,11 @@ check() { local what=$1; shift; if "$@"; then ok "$what"; else bad "$what"; retu
 T0=$(date +%s.%N)
 step() { awk -v a="$T0" -v b="$(date +%s.%N)" -v m="$1" 'BEGIN{printf "== [%.1f s] %s\n", b-a, m}'; }
 
+# How long a start or restart may take before it counts as hung: the bed's
+# kernel is a process of the host, and a loaded host stretches its start from
+# seconds to tens of seconds (the bed's drop-in below gives the unit's
+# TimeoutStartSec the same).
+START_S=180
 # Polls CMD... every 0.2 s for at most S seconds (a bound on hanging, not a judgement).
 wait_for() { local s=$1; shift; local end=$(( $(date +%s) + s )); while ! "$@"; do
   [ "$(date +%s)" -ge $end ] && return 1; sleep 0.2; done; }
@@ -131,7 +136,7 @@ bed_config
 replay_start /usr/bin/contactd-replay
 systemctl enable --now contactd > "$D/enable.out" 2>&1
 check "systemctl enable --now contactd" [ $? -eq 0 ]
-check "the packaged service is active (READY received)" wait_for 60 active || why
+check "the packaged service is active (READY received)" wait_for $START_S active || why
 st=$(monitor 20)
 check "a subscriber outside the unit gets its status" [ -n "$st" ]
 check "the packaged service reads the buses (frames on every bus)" \
@@ -199,14 +204,14 @@ check "systemd-analyze security on the loaded unit: exposure $exposure <= 2.0" a
 # drop-in widens it for the bed only; the watchdog check below still stalls
 # the loop and measures the restart against this value.
 mkdir -p /etc/systemd/system/contactd.service.d
-printf '[Service]\n# the test bed: its kernel loses the CPU for seconds on a loaded host\nWatchdogSec=15s\n' \
+printf '[Service]\n# the test bed: its kernel loses the CPU for seconds on a loaded host\nWatchdogSec=15s\nTimeoutStartSec=%ss\n' "$START_S" \
   > /etc/systemd/system/contactd.service.d/10-test-bed.conf
 systemctl daemon-reload
 replay_start /usr/local/bin/contactd-replay
 t_start=$(mark "start")
 systemctl enable --now contactd > "$D/enable2.out" 2>&1
 check "systemctl enable --now contactd" [ $? -eq 0 ]
-check "active: Type=notify READY received" wait_for 60 active || why
+check "active: Type=notify READY received" wait_for $START_S active || why
 t_ready=$(jfirst "$t_start" '^Started contactd.service')
 check "systemd logged the start at READY" [ -n "$t_ready" ]
 pid=$(mainpid)
@@ -240,7 +245,7 @@ step "IPAddressDeny/Allow"
 ipfilter() {
   mkdir -p /run/systemd/system/contactd.service.d
   printf '[Service]\nIPAddressAllow=\n%s\n' "$1" > /run/systemd/system/contactd.service.d/50-test-ipfilter.conf
-  systemctl daemon-reload; systemctl restart contactd; wait_for 60 active
+  systemctl daemon-reload; systemctl restart contactd; wait_for $START_S active
 }
 ipfilter ""
 st=$(monitor 5); running=$(prop contactd SubState)
@@ -270,7 +275,7 @@ send_command() {
   echo $?
 }
 rm -f /run/systemd/system/contactd.service.d/50-test-ipfilter.conf
-systemctl daemon-reload; systemctl restart contactd; wait_for 60 active
+systemctl daemon-reload; systemctl restart contactd; wait_for $START_S active
 st=$(monitor 20)
 check "the shipped filter (localhost multicast) lets LCM through" [ -n "$st" ]
 rc=$(send_command 10)
@@ -283,7 +288,7 @@ st=$(monitor 20); rc=$(send_command 5)
 check "positive control: IPAddressAllow=localhost multicast, the status still arrives but the command is lost (exit $rc)" \
   bash -c "[ -n '${st:0:1}' ] && [ $rc = 2 ]"
 rm -f /run/systemd/system/contactd.service.d/50-test-ipfilter.conf
-systemctl daemon-reload; systemctl restart contactd; wait_for 60 active
+systemctl daemon-reload; systemctl restart contactd; wait_for $START_S active
 
 step "watchdog"
 # The stall is timed by stall-thread's own CLOCK_MONOTONIC stamp of the
@@ -303,7 +308,7 @@ t_mark=$(mark "stall")
 stall=$!
 check "the loop thread is stalled (the rest of the process runs on)" wait_for 10 grep -q '^stalled' "$D/stall.out"
 t_stall=$(sed -n 's/^stalled [0-9]* at \([0-9]*\)$/\1/p' "$D/stall.out")
-wait_for 90 bash -c "[ \"\$(systemctl show -p MainPID --value contactd)\" != $pid ] && [ \"\$(systemctl show -p SubState --value contactd)\" = running ]"
+wait_for $((START_S + 60)) bash -c "[ \"\$(systemctl show -p MainPID --value contactd)\" != $pid ] && [ \"\$(systemctl show -p SubState --value contactd)\" = running ]"
 wait $stall 2>/dev/null
 t_wd=$(jfirst "$t_mark" 'Watchdog timeout')
 t_re=$(jfirst "${t_wd:-$t_mark}" '^Started contactd.service')
@@ -332,7 +337,7 @@ sed 's/status_hz: 10 /status_hz: 20 /' "$D/good.yaml" > /etc/contactd/contactd.y
 n0=$(prop contactd NRestarts)
 t_hup=$(mark "hup-valid")
 systemctl reload contactd
-wait_for 60 bash -c "[ \"\$(systemctl show -p MainPID --value contactd)\" != $pid ] && [ \"\$(systemctl show -p SubState --value contactd)\" = running ]"
+wait_for $START_S bash -c "[ \"\$(systemctl show -p MainPID --value contactd)\" != $pid ] && [ \"\$(systemctl show -p SubState --value contactd)\" = running ]"
 check "SIGHUP with a valid configuration: restarted into it (new main process, running)" \
   bash -c "[ \"\$(systemctl show -p MainPID --value contactd)\" != $pid ] && [ \"\$(systemctl show -p SubState --value contactd)\" = running ]"
 check "the daemon said why it stopped (configuration valid, exit status 75)" \
