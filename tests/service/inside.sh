@@ -269,10 +269,21 @@ check "commands on in the configuration (--check)" bash -c \
 # One signed command from outside the unit; any ack (0 done, 1 refused, with
 # the daemon's reason) is a datagram each way, 2 is none. The ack is believed
 # only with contactd's signature (lcm.public_key of the configuration).
+# Up to three tries, as a supervisor retries a command that got no answer:
+# once, on a loaded host, a command through the shipped filter went without
+# an ack for 10 s (UDP, and the bed's kernel can go without the CPU for
+# seconds); a lost command is the sender's to repeat. Each try is a new
+# command (a fresh seq). 2 only when every try got no ack: for the positive
+# control below, all three are lost.
 send_command() {
-  contactd-command --key /root/command.key --config /etc/contactd/contactd.yaml \
-    --client service-test --timeout "$1" reset_observer > "$D/command.out" 2>&1
-  echo $?
+  local i rc=2
+  for i in 1 2 3; do
+    contactd-command --key /root/command.key --config /etc/contactd/contactd.yaml \
+      --client service-test --timeout "$1" reset_observer > "$D/command.out" 2>&1
+    rc=$?
+    [ $rc = 2 ] || break
+  done
+  echo "$rc"
 }
 rm -f /run/systemd/system/contactd.service.d/50-test-ipfilter.conf
 systemctl daemon-reload; systemctl restart contactd; wait_for $START_S active
