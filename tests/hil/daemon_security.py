@@ -873,9 +873,15 @@ def mode_exposure(d):
               "ip route add 239.255.76.67/32 dev lo" in r.stderr and "lcm.network: true" in r.stderr,
               "a group routed away from loopback refuses the start (%d, %r)" % (r.returncode, r.stderr.strip()[-300:]))
         net = config(d, [("  network: false\n", "  network: true\n")], "net.yaml")
-        p = subprocess.Popen([BIN + "/contactd", "--config", net], stderr=subprocess.PIPE, text=True)
-        time.sleep(3)
-        check(p.poll() is None, "with lcm.network: true it starts")
+        # Started is READY on the notify socket, however long the loaded bed
+        # takes to get there (a fixed 3 s wait once stopped it before it had
+        # said anything); the bound only ends a hang.
+        notify = dh.Notify(d)
+        env = dict(os.environ, NOTIFY_SOCKET=notify.path)
+        p = subprocess.Popen([BIN + "/contactd", "--config", net], stderr=subprocess.PIPE, text=True, env=env)
+        ready = notify.wait_for("READY=1", 120)
+        notify.close()
+        check(ready and p.poll() is None, "with lcm.network: true it starts (READY)")
         p.send_signal(signal.SIGTERM)
         _, err = p.communicate(timeout=15)
         check(p.returncode == 0 and "lcm.network: true" in err, "and warns that the group is reachable (%r)" %
